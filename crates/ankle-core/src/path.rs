@@ -85,3 +85,129 @@ pub fn points(path: &Path, pose: &Pose) -> Vec<Vector3<f64>> {
         .map(|p| transform_point(pose, p.frame, &p.position))
         .collect()
 }
+
+/// Which bodies a joint-crossing segment connects (proximal end first).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Span {
+    TibiaTalus,
+    TibiaFoot,
+    TalusFoot,
+}
+
+/// One joint-crossing segment of one element, proximal end first.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Crossing {
+    span: Span,
+    proximal: Vector3<f64>,
+    distal: Vector3<f64>,
+}
+
+/// Every element's joint-crossing segments in one flat table, for the right-hand side.
+///
+/// Gives the same [`PathKinematics`] as [`evaluate`] with less work per segment: with `d` the
+/// unit pull on a distal point `p` and `w_j = ω̂_j × (r − c_j)` (r the reference point),
+/// `d·(ω̂_j × (p − c_j)) = ω̂_j·((p − r) × d) + d·w_j`, so one cross product per point gives
+/// both the moment and ∂l/∂q = −(ω̂_j·Σ(p − r) × d + w_j·Σd) over the points distal to j.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathTable {
+    crossings: Vec<Crossing>,
+    /// Per element: its crossings `[start, end)` and its constant same-body length.
+    elements: Vec<(usize, usize, f64)>,
+}
+
+impl PathTable {
+    /// The table of `paths`, in order (one element per path).
+    pub fn new<'a>(paths: impl IntoIterator<Item = &'a Path>) -> Self {
+        let (mut crossings, mut elements) = (Vec::new(), Vec::new());
+        for path in paths {
+            let start = crossings.len();
+            for (a, b) in &path.crossings {
+                let (p, d) = if a.frame <= b.frame { (a, b) } else { (b, a) };
+                let span = match (p.frame, d.frame) {
+                    (Frame::Tibia, Frame::Talus) => Span::TibiaTalus,
+                    (Frame::Tibia, Frame::Foot) => Span::TibiaFoot,
+                    (Frame::Talus, Frame::Foot) => Span::TalusFoot,
+                    _ => unreachable!("a crossing joins two different bodies"),
+                };
+                crossings.push(Crossing {
+                    span,
+                    proximal: p.position,
+                    distal: d.position,
+                });
+            }
+            elements.push((start, crossings.len(), path.fixed_length));
+        }
+        Self {
+            crossings,
+            elements,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.elements.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.elements.is_empty()
+    }
+
+    /// Kinematics of every element at `pose` about `reference_point`, into `out` (one per
+    /// element, in table order).
+    pub fn evaluate(
+        &self,
+        pose: &Pose,
+        reference_point: &Vector3<f64>,
+        out: &mut [PathKinematics],
+    ) {
+        let r = *reference_point;
+        let (ra, ta) = (pose.talus.rotation.matrix(), pose.talus.translation.vector);
+        let (rf, tf) = (pose.foot.rotation.matrix(), pose.foot.translation.vector);
+        let (ua, us) = (pose.ankle_axis, pose.subtalar_axis);
+        let wa = ua.cross(&(r - pose.ankle_origin));
+        let ws = us.cross(&(r - pose.subtalar_origin));
+        for (&(start, end, fixed), o) in self.elements.iter().zip(out.iter_mut()) {
+            let mut length = fixed;
+            // Σ (p − r) × d and Σ d over talus points and over foot points.
+            let (mut m_talus, mut d_talus) = (Vector3::zeros(), Vector3::zeros());
+            let (mut m_foot, mut d_foot) = (Vector3::zeros(), Vector3::zeros());
+            for c in &self.crossings[start..end] {
+                let (pa, pb) = match c.span {
+                    Span::TibiaTalus => (c.proximal, ra * c.distal + ta),
+                    Span::TibiaFoot => (c.proximal, rf * c.distal + tf),
+                    Span::TalusFoot => (ra * c.proximal + ta, rf * c.distal + tf),
+                };
+                let seg = pb - pa;
+                let len = seg.norm();
+                let e = seg * len.recip();
+                length += len;
+                // The tension pulls the distal end back along −e.
+                let mb = (pb - r).cross(&e);
+                match c.span {
+                    Span::TibiaTalus => {
+                        m_talus -= mb;
+                        d_talus -= e;
+                    }
+                    Span::TibiaFoot => {
+                        m_foot -= mb;
+                        d_foot -= e;
+                    }
+                    Span::TalusFoot => {
+                        m_foot -= mb;
+                        d_foot -= e;
+                        m_talus += (pa - r).cross(&e);
+                        d_talus += e;
+                    }
+                }
+            }
+            let (m_all, d_all) = (m_talus + m_foot, d_talus + d_foot);
+            *o = PathKinematics {
+                length,
+                dl_dq: [
+                    -(ua.dot(&m_all) + wa.dot(&d_all)),
+                    -(us.dot(&m_foot) + ws.dot(&d_foot)),
+                ],
+                moment_per_newton: m_all,
+            };
+        }
+    }
+}

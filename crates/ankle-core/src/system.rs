@@ -8,12 +8,12 @@ use nalgebra::{Matrix2, Vector2, Vector3};
 
 use crate::dynamics::ankle_dynamics;
 use crate::force::muscle::MuscleState;
-use crate::force::{evaluate_muscle, muscle_activation_rate, muscle_activation_rate_da};
+use crate::force::{muscle_activation_rate, muscle_activation_rate_da, PreparedMuscle};
 use crate::inputs::Inputs;
 use crate::integrate::OdeSystem;
 use crate::kinematics::{pose, Pose};
 use crate::model::Model;
-use crate::path::{self, PathKinematics};
+use crate::path::{PathKinematics, PathTable};
 
 /// Where each block of the state vector starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -120,6 +120,12 @@ pub struct AnkleSystem<'a> {
     pub inputs: &'a Inputs,
     pub layout: StateLayout,
     pub eval: Evaluation,
+    /// Each muscle's curve set and constants, fixed for this simulation.
+    prepared: Vec<PreparedMuscle>,
+    /// Every element's joint-crossing segments (ligaments, then muscles).
+    paths: PathTable,
+    /// Path kinematics of all elements in table order (ligaments, then muscles).
+    all_paths: Vec<PathKinematics>,
     /// Scratch for the Jacobian's finite-difference columns.
     scratch_x: Vec<f64>,
     scratch_dx: Vec<f64>,
@@ -132,6 +138,19 @@ impl<'a> AnkleSystem<'a> {
             inputs,
             layout: StateLayout::of(model),
             eval: Evaluation::new(model),
+            prepared: model
+                .muscles
+                .iter()
+                .map(|m| PreparedMuscle::new(&m.law, &m.params, &model.curves))
+                .collect(),
+            paths: PathTable::new(
+                model
+                    .ligaments
+                    .iter()
+                    .map(|l| &l.path)
+                    .chain(model.muscles.iter().map(|m| &m.path)),
+            ),
+            all_paths: vec![PathKinematics::default(); model.n_ligaments() + model.n_muscles()],
             scratch_x: vec![0.0; StateLayout::of(model).dim()],
             scratch_dx: vec![0.0; StateLayout::of(model).dim()],
         }
@@ -153,8 +172,11 @@ impl<'a> AnkleSystem<'a> {
         let mut tau = [0.0; 2];
         let mut mom = Vector3::zeros();
 
+        self.paths
+            .evaluate(&e.pose, &model.reference_point, &mut self.all_paths);
+        let (lig_paths, mus_paths) = self.all_paths.split_at(lay.n_ligaments);
         for (i, lig) in model.ligaments.iter().enumerate() {
-            let pk = path::evaluate(&lig.path, &e.pose, &model.reference_point);
+            let pk = lig_paths[i];
             let x1 = x[lay.ligament(i)];
             let f = lig.params.force(pk.length, x1);
             e.ligament_rates[i] = lig.params.branch_rate(pk.lengthening_speed(qdot), x1);
@@ -165,9 +187,8 @@ impl<'a> AnkleSystem<'a> {
             e.ligament_paths[i] = pk;
         }
         for (m, mus) in model.muscles.iter().enumerate() {
-            let pk = path::evaluate(&mus.path, &e.pose, &model.reference_point);
-            let st = evaluate_muscle(
-                &mus.law,
+            let pk = mus_paths[m];
+            let st = self.prepared[m].evaluate(
                 &mus.params,
                 &model.curves,
                 pk.length,
@@ -286,7 +307,8 @@ impl OdeSystem for AnkleSystem<'_> {
             let (l_mt, l_ce, a) = (e.muscle_paths[m].length, y[cf], y[ca]);
             let base = &e.muscles[m];
             let h = (f64::EPSILON * l_ce.abs().max(1e-5)).sqrt();
-            let up = evaluate_muscle(&mus.law, &mus.params, &model.curves, l_mt, l_ce + h, a);
+            let prep = &self.prepared[m];
+            let up = prep.evaluate(&mus.params, &model.curves, l_mt, l_ce + h, a);
             let dq = qdd_of(
                 (up.tendon_force - base.tendon_force) / h,
                 &e.muscle_paths[m],
@@ -295,7 +317,7 @@ impl OdeSystem for AnkleSystem<'_> {
             jac[(3, cf)] = dq[1];
             jac[(cf, cf)] = (up.fiber_velocity - base.fiber_velocity) / h;
             let ha = (f64::EPSILON * a.abs().max(1e-5)).sqrt();
-            let ua = evaluate_muscle(&mus.law, &mus.params, &model.curves, l_mt, l_ce, a + ha);
+            let ua = prep.evaluate(&mus.params, &model.curves, l_mt, l_ce, a + ha);
             jac[(cf, ca)] = (ua.fiber_velocity - base.fiber_velocity) / ha;
             jac[(ca, ca)] = muscle_activation_rate_da(&mus.law, &mus.params, e.excitation[m], a);
         }

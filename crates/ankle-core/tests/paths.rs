@@ -4,7 +4,8 @@
 mod common;
 
 use ankle_core::kinematics::pose;
-use ankle_core::path::evaluate;
+use ankle_core::model::Path;
+use ankle_core::path::{evaluate, PathKinematics, PathTable};
 use common::*;
 use nalgebra::Vector3;
 use proptest::prelude::*;
@@ -24,6 +25,35 @@ proptest! {
                 let lm = evaluate(path, &pose(m, qa + dm.0, qs + dm.1), &m.reference_point).length;
                 let fd = (lp - lm) / (2.0 * h);
                 prop_assert!((fd - p.dl_dq[j]).abs() < 1e-8, "joint {j}: fd {fd} vs {}", p.dl_dq[j]);
+            }
+        }
+    }
+
+    /// The right-hand side's flat table gives what each path's own evaluation gives, for paths
+    /// written either way round and about any reference point.
+    #[test]
+    fn path_table_matches_per_path_evaluation(
+        (qa, qs) in any_joint_angles(),
+        r in prop::array::uniform3(-0.2f64..0.2),
+    ) {
+        let m = model();
+        let reference = Vector3::from(r);
+        let ps = pose(m, qa, qs);
+        let forward: Vec<Path> = m.ligaments.iter().map(|l| l.path.clone())
+            .chain(m.muscles.iter().map(|x| x.path.clone())).collect();
+        let reversed: Vec<Path> = forward.iter()
+            .map(|p| Path::new(p.points.iter().rev().copied().collect())).collect();
+        for paths in [&forward, &reversed] {
+            let table = PathTable::new(paths.iter());
+            let mut out = vec![PathKinematics::default(); table.len()];
+            table.evaluate(&ps, &reference, &mut out);
+            for (path, got) in paths.iter().zip(&out) {
+                let want = evaluate(path, &ps, &reference);
+                prop_assert!((got.length - want.length).abs() < 1e-14);
+                for j in 0..2 {
+                    prop_assert!((got.dl_dq[j] - want.dl_dq[j]).abs() < 1e-14, "{j}: {got:?} vs {want:?}");
+                }
+                prop_assert!((got.moment_per_newton - want.moment_per_newton).norm() < 1e-14);
             }
         }
     }

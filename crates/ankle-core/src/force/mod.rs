@@ -9,7 +9,8 @@ pub mod thelen;
 pub use curves::{MuscleCurves, FORCE_LENGTH_SOURCE};
 pub use ligament::{LigamentParams, DEFAULT_LIGAMENT_MAX_FORCE};
 pub use muscle::{
-    activation_rate, evaluate, static_equilibrium_fiber_length, MuscleParams, MuscleState,
+    activation_rate, evaluate, static_equilibrium_fiber_length, MuscleConstants, MuscleParams,
+    MuscleState,
 };
 pub use spline::NaturalCubicSpline;
 pub use thelen::ThelenParams;
@@ -39,6 +40,38 @@ pub fn evaluate_muscle(
     match law {
         MuscleLaw::Paper => muscle::evaluate(p, c, mtu_length, fiber_length, activation),
         MuscleLaw::Thelen2003(tp) => thelen::evaluate(p, tp, mtu_length, fiber_length, activation),
+    }
+}
+
+/// A muscle's curve set with the constants it needs, prepared once per simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PreparedMuscle {
+    Paper(MuscleConstants),
+    Thelen2003(ThelenParams),
+}
+
+impl PreparedMuscle {
+    pub fn new(law: &MuscleLaw, p: &MuscleParams, c: &MuscleCurves) -> Self {
+        match law {
+            MuscleLaw::Paper => Self::Paper(MuscleConstants::new(p, c)),
+            MuscleLaw::Thelen2003(tp) => Self::Thelen2003(*tp),
+        }
+    }
+
+    /// Same as [`evaluate_muscle`] with the law and parameters this was prepared from.
+    #[inline]
+    pub fn evaluate(
+        &self,
+        p: &MuscleParams,
+        c: &MuscleCurves,
+        mtu_length: f64,
+        fiber_length: f64,
+        activation: f64,
+    ) -> MuscleState {
+        match self {
+            Self::Paper(k) => muscle::evaluate_with(k, c, mtu_length, fiber_length, activation),
+            Self::Thelen2003(tp) => thelen::evaluate(p, tp, mtu_length, fiber_length, activation),
+        }
     }
 }
 

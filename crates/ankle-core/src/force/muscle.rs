@@ -158,6 +158,66 @@ pub struct MuscleState {
     pub force_velocity: f64,
 }
 
+/// The constants of one muscle under the paper's curve set that an evaluation would otherwise
+/// recompute (a sine and two `expm1`): built once per simulation by [`MuscleConstants::new`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MuscleConstants {
+    max_isometric_force: f64,
+    /// h = l_opt sin θ0.
+    thickness: f64,
+    min_fiber_length: f64,
+    inv_optimal_fiber_length: f64,
+    tendon_slack_length: f64,
+    inv_tendon_slack_length: f64,
+    /// v_max · l_opt (m/s per unit ṽ).
+    velocity_scale: f64,
+    tendon: ExpCurve,
+    passive: ExpCurve,
+    velocity: VelocityInverse,
+}
+
+impl MuscleConstants {
+    pub fn new(p: &MuscleParams, c: &MuscleCurves) -> Self {
+        Self {
+            max_isometric_force: p.max_isometric_force,
+            thickness: p.fiber_thickness(),
+            min_fiber_length: p.min_fiber_length(),
+            inv_optimal_fiber_length: p.optimal_fiber_length.recip(),
+            tendon_slack_length: p.tendon_slack_length,
+            inv_tendon_slack_length: p.tendon_slack_length.recip(),
+            velocity_scale: p.max_contraction_velocity * p.optimal_fiber_length,
+            tendon: ExpCurve::new(c.tendon_shape, p.tendon_strain_at_max_force),
+            passive: ExpCurve::new(p.passive_shape, p.passive_strain_at_max_force),
+            velocity: VelocityInverse::new(c),
+        }
+    }
+}
+
+/// f(s) = (exp(k s/s1) − 1)/(exp(k) − 1) for s > 0, else 0, with k/s1 and 1/(e^k − 1) stored.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ExpCurve {
+    rate: f64,
+    scale: f64,
+}
+
+impl ExpCurve {
+    fn new(shape: f64, strain_at_one: f64) -> Self {
+        Self {
+            rate: shape / strain_at_one,
+            scale: shape.exp_m1().recip(),
+        }
+    }
+    /// Written so that NaN propagates instead of reading as a slack element.
+    #[inline]
+    fn value(&self, s: f64) -> f64 {
+        if s <= 0.0 {
+            0.0
+        } else {
+            (self.rate * s).exp_m1() * self.scale
+        }
+    }
+}
+
 /// Evaluates the muscle at MTU length `mtu_length`, fibre length state `fiber_length` and
 /// activation `activation`; negative activation is treated as zero.
 ///
@@ -172,10 +232,25 @@ pub fn evaluate(
     fiber_length: f64,
     activation: f64,
 ) -> MuscleState {
-    // One sine per evaluation: thickness, minimum length and pennation all follow from h.
-    let h = p.fiber_thickness();
-    let sin_max = (1.0 - MIN_COS_PENNATION * MIN_COS_PENNATION).sqrt();
-    let l_min = (h / sin_max).max(MIN_FIBER_LENGTH_FRACTION * p.optimal_fiber_length);
+    evaluate_with(
+        &MuscleConstants::new(p, c),
+        c,
+        mtu_length,
+        fiber_length,
+        activation,
+    )
+}
+
+/// [`evaluate`] with the muscle's constants computed beforehand (the right-hand side's path).
+#[inline]
+pub fn evaluate_with(
+    k: &MuscleConstants,
+    c: &MuscleCurves,
+    mtu_length: f64,
+    fiber_length: f64,
+    activation: f64,
+) -> MuscleState {
+    let (h, l_min) = (k.thickness, k.min_fiber_length);
     let held = fiber_length <= l_min;
     // Comparison form keeps a NaN state NaN instead of silently holding it.
     let l_ce = if fiber_length < l_min {
@@ -185,17 +260,17 @@ pub fn evaluate(
     };
     let cos = ((l_ce - h) * (l_ce + h)).sqrt() / l_ce;
     let tendon_length = mtu_length - l_ce * cos;
-    let tendon_strain = (tendon_length - p.tendon_slack_length) / p.tendon_slack_length;
-    let f_t = c.tendon_force_strain(tendon_strain, p.tendon_strain_at_max_force);
-    let l_norm = l_ce / p.optimal_fiber_length;
+    let tendon_strain = (tendon_length - k.tendon_slack_length) * k.inv_tendon_slack_length;
+    let f_t = k.tendon.value(tendon_strain);
+    let l_norm = l_ce * k.inv_optimal_fiber_length;
     let f_l = c.force_length(l_norm);
-    let f_pe = c.passive_force_length(l_norm, p.passive_shape, p.passive_strain_at_max_force);
+    let f_pe = k.passive.value(l_norm - 1.0);
     let a = if activation < 0.0 { 0.0 } else { activation };
     let active_gain = a * f_l;
-    let v_norm = solve_normalized_velocity(c, active_gain, f_t / cos - f_pe);
+    let v_norm = k.velocity.solve(active_gain, f_t / cos - f_pe);
     let f_v = c.force_velocity(v_norm);
-    let f_max = p.max_isometric_force;
-    let mut fiber_velocity = v_norm * p.max_contraction_velocity * p.optimal_fiber_length;
+    let f_max = k.max_isometric_force;
+    let mut fiber_velocity = v_norm * k.velocity_scale;
     if held && fiber_velocity < 0.0 {
         fiber_velocity = 0.0;
     }
@@ -214,71 +289,73 @@ pub fn evaluate(
     }
 }
 
-/// Root ṽ of h(ṽ) = k f_v(ṽ) + c_pe ṽ − target (k = a f_l ≥ 0), never dividing by k.
+/// The root ṽ of k f_v(ṽ) + c_pe ṽ = target (k = a f_l ≥ 0) in closed form.
 ///
-/// h is strictly increasing; its sign at ṽ = −1 (h = −c_pe − target) and ṽ = 0
-/// (h = k − target) picks the branch of f_v, so Newton never crosses the regime switch.
-/// On the shortening branch h is convex (Newton from the right end of the bracket
-/// converges monotonically), on the lengthening branch concave (Newton from the left).
-fn solve_normalized_velocity(c: &MuscleCurves, k: f64, target: f64) -> f64 {
-    let c_pe = c.passive_damping;
-    if !(k.is_finite() && target.is_finite() && c_pe.is_finite() && c_pe > 0.0) {
-        return f64::NAN;
-    }
-    let h_at_zero = k - target;
-    if h_at_zero == 0.0 {
-        return 0.0;
-    }
-    let (mut lo, mut hi, mut v);
-    if h_at_zero > 0.0 {
-        if -c_pe - target >= 0.0 {
-            // Root at ṽ ≤ −1 on the linear guard of f_v: solve the line exactly.
-            let af = c.fv_shortening_af;
-            let s = af / (1.0 + af);
-            return (target - k * s) / (k * s + c_pe);
+/// Each branch of f_v is a ratio of linear functions, so on it the equation is a quadratic
+/// (a line on the guard below ṽ = −1); the sign of the strictly increasing left side minus
+/// target at ṽ = 0 and ṽ = −1 picks the branch, and the branch has exactly one root.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct VelocityInverse {
+    /// a_f of the shortening branch a_f(1+ṽ)/(a_f−ṽ).
+    af: f64,
+    /// (1+αṽ)/(1+βṽ) of the lengthening branch.
+    alpha: f64,
+    beta: f64,
+    damping: f64,
+}
+
+impl VelocityInverse {
+    fn new(c: &MuscleCurves) -> Self {
+        Self {
+            af: c.fv_shortening_af,
+            alpha: c.fv_alpha(),
+            beta: c.fv_beta(),
+            damping: c.passive_damping,
         }
-        // 0 ≤ f_v ≤ 1 on [−1, 0] bounds h between two lines.
-        lo = ((target - k) / c_pe).max(-1.0);
-        hi = (target / c_pe).min(0.0);
-        v = hi;
-    } else {
-        // 1 ≤ f_v ≤ fmax on [0, ∞) bounds h between two lines.
-        lo = ((target - k * c.fv_eccentric_max) / c_pe).max(0.0);
-        hi = (target - k) / c_pe;
-        v = lo;
     }
-    if hi < lo {
-        // Only round-off can invert the bracket; the root is then at its (collapsed) ends.
-        std::mem::swap(&mut lo, &mut hi);
-    }
-    let residual = |v: f64| {
-        let (f, df) = c.force_velocity_d(v);
-        (k * f + c_pe * v - target, k * df + c_pe)
-    };
-    for _ in 0..100 {
-        let (r, dr) = residual(v);
-        if r == 0.0 {
-            return v;
+
+    #[inline]
+    fn solve(&self, k: f64, target: f64) -> f64 {
+        let (af, c) = (self.af, self.damping);
+        if !(k.is_finite() && target.is_finite() && c.is_finite() && c > 0.0) {
+            return f64::NAN;
         }
-        if r < 0.0 {
-            lo = lo.max(v);
+        let h_at_zero = k - target;
+        if h_at_zero == 0.0 {
+            return 0.0;
+        }
+        if h_at_zero > 0.0 {
+            if -c - target >= 0.0 {
+                // Root at ṽ ≤ −1 on the linear guard of f_v.
+                let s = af / (1.0 + af);
+                return (target - k * s) / (k * s + c);
+            }
+            // k a_f (1+ṽ) + (c ṽ − target)(a_f − ṽ) = 0, i.e. c ṽ² − b ṽ − d = 0 with d > 0:
+            // the negative root, in the form that does not cancel.
+            let b = af * (k + c) + target;
+            let d = af * h_at_zero;
+            let root = (b * b + 4.0 * c * d).sqrt();
+            let v = if b >= 0.0 {
+                -2.0 * d / (b + root)
+            } else {
+                (b - root) / (2.0 * c)
+            };
+            v.clamp(-1.0, 0.0)
         } else {
-            hi = hi.min(v);
-        }
-        let newton = v - r / dr;
-        let next = if newton >= lo && newton <= hi {
-            newton
-        } else {
-            0.5 * (lo + hi)
-        };
-        let step = next - v;
-        v = next;
-        // One Newton step past a tiny residual converges to round-off (quadratic rate).
-        if step.abs() <= 1e-14 * (1.0 + v.abs()) || r.abs() <= 1e-13 {
-            return v;
+            // k (1+αṽ) + (c ṽ − target)(1+βṽ) = 0, i.e. cβ ṽ² + b ṽ − e = 0 with e > 0:
+            // the positive root.
+            let (alpha, beta) = (self.alpha, self.beta);
+            let b = k * alpha + c - target * beta;
+            let e = -h_at_zero;
+            let root = (b * b + 4.0 * c * beta * e).sqrt();
+            let v = if b > 0.0 {
+                2.0 * e / (b + root)
+            } else {
+                (root - b) / (2.0 * c * beta)
+            };
+            v.max(0.0)
         }
     }
-    v
 }
 
 /// Fibre length at which the fibre is in static equilibrium with the tendon (ṽ = 0):

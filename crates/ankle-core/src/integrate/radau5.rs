@@ -42,8 +42,21 @@ const TI32: f64 = 2.571_926_949_855_605_429_2;
 const TI33: f64 = -0.596_039_204_828_224_924_97;
 
 const NIT: usize = 7;
-/// Recompute the Jacobian only when the Newton contraction exceeded this.
-const THET: f64 = 0.001;
+/// Recompute the Jacobian only when the Newton contraction exceeded this. Hairer's 0.1 for
+/// costly Jacobians: ours is ~6 RHS-equivalents, and on the benchmark cases 0.1 needs 20 %
+/// fewer instructions than the default 0.001 (docs/status.md).
+/// Recompute the Jacobian only when the Newton contraction exceeded this (Hairer's THET).
+/// Ours costs ~6 RHS-equivalents, so at ordinary tolerances Hairer's value for costly
+/// Jacobians (0.1) pays: 20 % fewer instructions on the benchmark cases at rtol 1e-5. Below
+/// rtol 1e-6 the slower contraction of a stale Jacobian costs accuracy (global error 1.5e-7
+/// instead of 8.5e-8 at rtol 1e-8), so there it is his default for small systems, 0.001.
+fn jacobian_reuse_threshold(rtol: f64) -> f64 {
+    if rtol < 1e-6 {
+        0.001
+    } else {
+        0.1
+    }
+}
 const SAFE: f64 = 0.9;
 /// Bounds of 1/(hnew/h): hnew/h in [0.2, 8].
 const FACL: f64 = 5.0;
@@ -94,6 +107,8 @@ enum Newton {
 #[derive(Debug, Clone)]
 pub struct Radau5 {
     n: usize,
+    /// [`jacobian_reuse_threshold`] of the current integration.
+    reuse_threshold: f64,
     y: Vec<f64>,
     /// f(x, y) at the start of the step.
     y0: Vec<f64>,
@@ -121,6 +136,7 @@ impl Radau5 {
         let v = || vec![0.0; dim];
         Self {
             n: dim,
+            reuse_threshold: 0.001,
             y: v(),
             y0: v(),
             z1: v(),
@@ -246,7 +262,7 @@ impl Radau5 {
         let n = self.n;
         *newt = 0;
         *faccon = faccon.max(f64::EPSILON).powf(0.8);
-        *theta = THET;
+        *theta = self.reuse_threshold;
         let (mut dynold, mut thqold) = (0.0f64, 0.0f64);
         loop {
             if *newt >= NIT {
@@ -438,7 +454,9 @@ impl Integrator for Radau5 {
         let (mut h, mut last) = fit_step(x, o.h_init.unwrap_or(1e-6).max(o.h_min), o.h_max, target);
         let mut hold = h;
         let (mut first, mut reject, mut fresh, mut caljac) = (true, false, true, false);
-        let (mut faccon, mut theta) = (1.0, THET);
+        let thet = jacobian_reuse_threshold(o.rtol);
+        self.reuse_threshold = thet;
+        let (mut faccon, mut theta) = (1.0, thet);
         let (mut hacc, mut erracc) = (h, 1e-2);
         let (mut nsing, mut nonfinite) = (0usize, 0usize);
         let mut cause = Cause::None;
@@ -610,7 +628,7 @@ impl Integrator for Radau5 {
             cause = Cause::None;
             let (hfit, lands) = fit_step(x, hnew, o.h_max, target);
             let qt = hnew / h;
-            next = if theta <= THET {
+            next = if theta <= thet {
                 Next::Decompose
             } else {
                 Next::Jacobian
@@ -619,7 +637,7 @@ impl Integrator for Radau5 {
                 (h, last) = (hfit, true);
             } else {
                 last = false;
-                if theta <= THET && (QUOT1..=QUOT2).contains(&qt) {
+                if theta <= thet && (QUOT1..=QUOT2).contains(&qt) {
                     next = Next::Step;
                 } else {
                     h = hnew;
