@@ -46,17 +46,19 @@ impl Structure {
     }
 }
 
-/// Factors of a bordered block-diagonal matrix, read from a dense row-major buffer.
+/// Factors of a bordered block-diagonal matrix.
 #[derive(Debug, Clone)]
 pub struct BorderedLu<T> {
     n: usize,
     structure: Structure,
     /// Inverse of each block, row-major 2×2 (a 1×1 block uses entry 0).
     block_inv: Vec<[T; 4]>,
-    /// `W = E⁻¹ A[rows, border]`, row-major n × nb (rows of border unknowns unused).
-    w: Vec<T>,
-    /// Border rows of A (nb × n), kept for the solve.
-    border_rows: Vec<T>,
+    /// Row i of `W = E⁻¹ A[blocks, border]` (rows of border unknowns unused).
+    w: Vec<[T; MAX_BORDER]>,
+    /// The nonzero entries `(p, i, A[border p, i])` of the border rows outside the border:
+    /// the only ones the Schur complement and the solve need (the joint-angle rows of the
+    /// ankle's matrix have none).
+    coupling: Vec<(usize, usize, T)>,
     /// LU of the Schur complement (nb × nb) and its pivots.
     schur: Vec<T>,
     piv: Vec<usize>,
@@ -69,8 +71,8 @@ impl<T: LuScalar> BorderedLu<T> {
         Self {
             n,
             block_inv: vec![[zero; 4]; structure.blocks.len()],
-            w: vec![zero; n * nb],
-            border_rows: vec![zero; nb * n],
+            w: vec![[zero; MAX_BORDER]; n],
+            coupling: Vec::with_capacity(nb * n),
             schur: vec![zero; nb * nb],
             piv: vec![0; nb],
             structure,
@@ -85,47 +87,60 @@ impl<T: LuScalar> BorderedLu<T> {
     /// Factor the n×n row-major matrix `a`.
     pub fn factor(&mut self, a: &[T]) -> Result<(), Singular> {
         let n = self.n;
+        self.factor_entries(|i, j| a[i * n + j])
+    }
+
+    /// Factor the matrix whose entry (i, j) is `entry(i, j)`; only the entries of the
+    /// structure are read. Allocates nothing.
+    pub fn factor_entries(&mut self, entry: impl Fn(usize, usize) -> T) -> Result<(), Singular> {
         let nb = self.structure.border.len();
         let border = &self.structure.border;
         let ok = |v: f64| v > 0.0 && v.is_finite();
         for (k, &[i, j]) in self.structure.blocks.iter().enumerate() {
             if i == j {
-                let e = a[i * n + i];
+                let e = entry(i, i);
                 if !ok(e.magnitude()) {
                     return Err(Singular { column: i });
                 }
-                self.block_inv[k][0] = T::from(1.0) / e;
+                let inv = T::from(1.0) / e;
+                self.block_inv[k][0] = inv;
+                for (c, &col) in border.iter().enumerate() {
+                    self.w[i][c] = inv * entry(i, col);
+                }
             } else {
-                let (p, q, r, s) = (a[i * n + i], a[i * n + j], a[j * n + i], a[j * n + j]);
+                let (p, q, r, s) = (entry(i, i), entry(i, j), entry(j, i), entry(j, j));
                 let det = p * s - q * r;
                 if !ok(det.magnitude()) {
                     return Err(Singular { column: i });
                 }
                 let d = T::from(1.0) / det;
-                self.block_inv[k] = [s * d, -(q * d), -(r * d), p * d];
-            }
-            for (c, &col) in border.iter().enumerate() {
-                if i == j {
-                    self.w[i * nb + c] = self.block_inv[k][0] * a[i * n + col];
-                } else {
-                    let (x, y) = (a[i * n + col], a[j * n + col]);
-                    let m = self.block_inv[k];
-                    self.w[i * nb + c] = m[0] * x + m[1] * y;
-                    self.w[j * nb + c] = m[2] * x + m[3] * y;
+                let m = [s * d, -(q * d), -(r * d), p * d];
+                self.block_inv[k] = m;
+                for (c, &col) in border.iter().enumerate() {
+                    let (x, y) = (entry(i, col), entry(j, col));
+                    self.w[i][c] = m[0] * x + m[1] * y;
+                    self.w[j][c] = m[2] * x + m[3] * y;
                 }
             }
         }
+        self.coupling.clear();
         for (p, &row) in border.iter().enumerate() {
-            self.border_rows[p * n..(p + 1) * n].copy_from_slice(&a[row * n..(row + 1) * n]);
-            for (q, &col) in border.iter().enumerate() {
-                let mut s = a[row * n + col];
-                for &[i, j] in &self.structure.blocks {
-                    s = s - a[row * n + i] * self.w[i * nb + q];
-                    if i != j {
-                        s = s - a[row * n + j] * self.w[j * nb + q];
+            for &[i, j] in &self.structure.blocks {
+                for idx in [i, j].into_iter().take(if i == j { 1 } else { 2 }) {
+                    let v = entry(row, idx);
+                    if !v.is_zero() {
+                        self.coupling.push((p, idx, v));
                     }
                 }
-                self.schur[p * nb + q] = s;
+            }
+            for (q, &col) in border.iter().enumerate() {
+                self.schur[p * nb + q] = entry(row, col);
+            }
+        }
+        for &(p, i, v) in &self.coupling {
+            let w = &self.w[i];
+            for q in 0..nb {
+                self.schur[p * nb + q] = self.schur[p * nb + q] - v * w[q];
             }
         }
         lu_factor(&mut self.schur, &mut self.piv, nb)
@@ -133,7 +148,6 @@ impl<T: LuScalar> BorderedLu<T> {
 
     /// Solve A x = b in place.
     pub fn solve_in_place(&self, b: &mut [T]) {
-        let n = self.n;
         let nb = self.structure.border.len();
         let zero = T::from(0.0);
         // y = E⁻¹ b on the blocks.
@@ -150,31 +164,28 @@ impl<T: LuScalar> BorderedLu<T> {
         // Border: S x_B = b_B − A[B, blocks] y.
         let mut r = [zero; MAX_BORDER];
         for (p, &row) in self.structure.border.iter().enumerate() {
-            let mut s = b[row];
-            let ar = &self.border_rows[p * n..(p + 1) * n];
-            for &[i, j] in &self.structure.blocks {
-                s = s - ar[i] * b[i];
-                if i != j {
-                    s = s - ar[j] * b[j];
-                }
-            }
-            r[p] = s;
+            r[p] = b[row];
+        }
+        for &(p, i, v) in &self.coupling {
+            r[p] = r[p] - v * b[i];
         }
         lu_solve(&self.schur, &self.piv, nb, &mut r[..nb]);
         for (p, &row) in self.structure.border.iter().enumerate() {
             b[row] = r[p];
         }
         // Back-substitute the blocks: x = y − W x_B.
+        let back = |b: &mut [T], idx: usize| {
+            let w = &self.w[idx];
+            let mut s = b[idx];
+            for q in 0..nb {
+                s = s - w[q] * r[q];
+            }
+            b[idx] = s;
+        };
         for &[i, j] in &self.structure.blocks {
-            for idx in if i == j { [i, usize::MAX] } else { [i, j] } {
-                if idx == usize::MAX {
-                    continue;
-                }
-                let mut s = b[idx];
-                for (q, rq) in r.iter().enumerate().take(nb) {
-                    s = s - self.w[idx * nb + q] * *rq;
-                }
-                b[idx] = s;
+            back(b, i);
+            if i != j {
+                back(b, j);
             }
         }
     }

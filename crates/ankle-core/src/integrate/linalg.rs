@@ -18,17 +18,25 @@ pub trait LuScalar:
 {
     /// A cheap magnitude for choosing pivots (|re| + |im| for complex, as LINPACK does).
     fn magnitude(self) -> f64;
+    /// Exactly zero (a structural zero of a sparse matrix).
+    fn is_zero(self) -> bool;
 }
 
 impl LuScalar for f64 {
     fn magnitude(self) -> f64 {
         self.abs()
     }
+    fn is_zero(self) -> bool {
+        self == 0.0
+    }
 }
 
 impl LuScalar for Complex<f64> {
     fn magnitude(self) -> f64 {
         self.re.abs() + self.im.abs()
+    }
+    fn is_zero(self) -> bool {
+        self.re == 0.0 && self.im == 0.0
     }
 }
 
@@ -111,28 +119,15 @@ impl<T: LuScalar> Lu<T> {
             "Lu::factor_shifted: matrix shape"
         );
         let n = self.n;
-        if let Some(b) = &self.bordered {
-            // Fill only what the bordered factorisation reads: border rows and columns, blocks.
-            let s = b.structure();
-            let mut set = |i: usize, j: usize| {
+        if let Some(b) = &mut self.bordered {
+            // Read the structure's entries straight from the Jacobian.
+            self.ok = false;
+            b.factor_entries(|i, j| {
                 let d = if i == j { shift } else { T::from(0.0) };
-                self.a[i * n + j] = d - T::from(jac[(i, j)]);
-            };
-            for &r in &s.border {
-                for j in 0..n {
-                    set(r, j);
-                    set(j, r);
-                }
-            }
-            for &[i, j] in &s.blocks {
-                set(i, i);
-                if i != j {
-                    set(i, j);
-                    set(j, i);
-                    set(j, j);
-                }
-            }
-            return self.factor_in_place();
+                d - T::from(jac[(i, j)])
+            })?;
+            self.ok = true;
+            return Ok(());
         }
         for i in 0..n {
             for j in 0..n {
