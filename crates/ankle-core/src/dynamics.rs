@@ -83,12 +83,20 @@ pub fn chain_dynamics<const N: usize>(
         }
         let iw = b.inertia * omega[k];
         let moment0 = b.inertia * alpha0 + omega[k].cross(&iw);
+        let mut i_jw = [Vector3::zeros(); N];
+        for j in 0..=k {
+            i_jw[j] = b.inertia * jw[j];
+        }
         for i in 0..=k {
             out.bias[i] += b.mass * jv[i].dot(&a0) + jw[i].dot(&moment0);
             out.gravity_torque[i] += b.mass * jv[i].dot(gravity);
-            for j in 0..=k {
-                out.mass_matrix[(i, j)] +=
-                    b.mass * jv[i].dot(&jv[j]) + jw[i].dot(&(b.inertia * jw[j]));
+            // M is symmetric: fill the lower triangle and mirror it.
+            for j in 0..=i {
+                let mij = b.mass * jv[i].dot(&jv[j]) + jw[i].dot(&i_jw[j]);
+                out.mass_matrix[(i, j)] += mij;
+                if i != j {
+                    out.mass_matrix[(j, i)] += mij;
+                }
             }
         }
     }

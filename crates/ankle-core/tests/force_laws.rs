@@ -121,6 +121,17 @@ fn spline_reproduces_linear_data_exactly() {
     }
 }
 
+proptest! {
+    /// The value-only path (Horner on stored interval cubics) is the same spline as eval_d.
+    #[test]
+    fn spline_value_path_equals_value_and_slope_path(x in -0.5f64..2.5) {
+        let c = ankle_core::force::MuscleCurves::default();
+        let s = &c.force_length;
+        let (v, _) = s.eval_d(x);
+        prop_assert!((s.eval(x) - v).abs() < 1e-14, "{} vs {}", s.eval(x), v);
+    }
+}
+
 #[test]
 fn spline_two_knots_is_a_line() {
     let s = NaturalCubicSpline::new(vec![1.0, 3.0], vec![2.0, 6.0]).unwrap();

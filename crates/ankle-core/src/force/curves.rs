@@ -84,7 +84,13 @@ impl MuscleCurves {
 
     /// Active force-length f_l(l̃), never negative.
     pub fn force_length(&self, l_norm: f64) -> f64 {
-        self.force_length_d(l_norm).0
+        let f = self.force_length.eval(l_norm);
+        // Written so that NaN propagates instead of reading as zero force.
+        if f <= 0.0 {
+            0.0
+        } else {
+            f
+        }
     }
 
     /// Active force-length and its derivative d f_l / d l̃ (zero where clamped).

@@ -316,11 +316,13 @@ impl VelocityInverse {
 
     #[inline]
     fn solve(&self, k: f64, target: f64) -> f64 {
+        // c > 0 is validated with the curves; a NaN input stops here, an infinite one ends
+        // as NaN or infinity below (the comparisons are written to let NaN through).
         let (af, c) = (self.af, self.damping);
-        if !(k.is_finite() && target.is_finite() && c.is_finite() && c > 0.0) {
+        let h_at_zero = k - target;
+        if h_at_zero.is_nan() || !(c > 0.0) {
             return f64::NAN;
         }
-        let h_at_zero = k - target;
         if h_at_zero == 0.0 {
             return 0.0;
         }
@@ -353,7 +355,11 @@ impl VelocityInverse {
             } else {
                 (root - b) / (2.0 * c * beta)
             };
-            v.max(0.0)
+            if v < 0.0 {
+                0.0
+            } else {
+                v
+            }
         }
     }
 }

@@ -18,6 +18,8 @@ pub struct NaturalCubicSpline {
     y: Vec<f64>,
     /// Second derivatives at the knots (zero at both ends).
     m: Vec<f64>,
+    /// Per interval i, the cubic `c0 + c1 t + c2 t² + c3 t³` in t = x − x[i] (value-only path).
+    cubic: Vec<[f64; 4]>,
 }
 
 /// The serialised form of a spline: its knots.
@@ -84,7 +86,16 @@ impl NaturalCubicSpline {
             ));
         }
         let m = natural_second_derivatives(&x, &y);
-        Ok(Self { x, y, m })
+        let cubic = x
+            .windows(2)
+            .enumerate()
+            .map(|(i, w)| {
+                let h = w[1] - w[0];
+                let slope = (y[i + 1] - y[i]) / h - h * (2.0 * m[i] + m[i + 1]) / 6.0;
+                [y[i], slope, 0.5 * m[i], (m[i + 1] - m[i]) / (6.0 * h)]
+            })
+            .collect();
+        Ok(Self { x, y, m, cubic })
     }
 
     /// Knot abscissae.
@@ -102,9 +113,23 @@ impl NaturalCubicSpline {
         &self.m
     }
 
-    /// Value at `x`.
+    /// Value at `x` (Horner on the interval's cubic: cheaper than [`Self::eval_d`]).
     pub fn eval(&self, x: f64) -> f64 {
-        self.eval_d(x).0
+        if x.is_nan() {
+            return f64::NAN;
+        }
+        let n = self.x.len();
+        let (x0, xn) = (self.x[0], self.x[n - 1]);
+        if x <= x0 {
+            return self.y[0] + self.end_slope_left() * (x - x0);
+        }
+        if x >= xn {
+            return self.y[n - 1] + self.end_slope_right() * (x - xn);
+        }
+        let i = self.x.partition_point(|&k| k <= x) - 1;
+        let t = x - self.x[i];
+        let [c0, c1, c2, c3] = self.cubic[i];
+        c0 + t * (c1 + t * (c2 + t * c3))
     }
 
     /// Value and first derivative at `x`.
