@@ -9,9 +9,6 @@ use ankle_core::Model;
 /// Checks that fail on the current default model (see docs/reproduce.md, "Known deviations").
 const KNOWN_DEVIATIONS: &[&str] = &[
     "riener_edrich_rmse_knee0",
-    "rom_inversion_at_10Nm",
-    "rom_eversion_at_10Nm",
-    "case_F_z_negative",
 ];
 
 fn assert_checks(checks: &[Check]) {
