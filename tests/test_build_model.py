@@ -270,6 +270,7 @@ D = math.radians(15.0)
     ("LTaCL", 0.0, D),    # inversion (paper Fig. 5: tensioned in supination)
     ("TiCL", 0.0, -D),    # eversion
     ("TiNL", 0.0, -D),    # eversion
+    ("ITCL", 0.0, -D),    # eversion (lies medial of the subtalar axis, checks eversion)
 ])
 def test_ligament_lengthens_as_anatomy_demands(model, name, qa, qs):
     fk = FK(model)

@@ -26,7 +26,12 @@ fn main() {
             c.name, c.model_value, c.reference_value, c.passed
         );
     }
-    let names: Vec<String> = model.spec.ligaments.iter().map(|l| l.name.clone()).collect();
+    let names: Vec<String> = model
+        .spec
+        .ligaments
+        .iter()
+        .map(|l| l.name.clone())
+        .collect();
     let inputs = Inputs::none(model.n_muscles());
     for rp in &r.ramps {
         println!("\n== {}", rp.label);

@@ -7,9 +7,7 @@ use ankle_core::experiments::{active, passive, robot_trial, supination, Check, R
 use ankle_core::Model;
 
 /// Checks that fail on the current default model (see docs/reproduce.md, "Known deviations").
-const KNOWN_DEVIATIONS: &[&str] = &[
-    "riener_edrich_rmse_knee0",
-];
+const KNOWN_DEVIATIONS: &[&str] = &["riener_edrich_rmse_knee0"];
 
 fn assert_checks(checks: &[Check]) {
     let mut bad = Vec::new();
