@@ -126,6 +126,14 @@ pub struct AnkleSystem<'a> {
     paths: PathTable,
     /// Path kinematics of all elements in table order (ligaments, then muscles).
     all_paths: Vec<PathKinematics>,
+    /// Each ligament's Maxwell spring k1 (a constant with an `exp`).
+    maxwell_stiffness: Vec<f64>,
+    /// Switching functions ([`Self::switch_values`]), filled on request.
+    switch_values: Vec<f64>,
+    /// (t, x) of the last evaluation: an integrator asking again (the end of a step, then the
+    /// start of the next) reuses it.
+    last_t: f64,
+    last_x: Vec<f64>,
     /// Scratch for the Jacobian's finite-difference columns.
     scratch_x: Vec<f64>,
     scratch_dx: Vec<f64>,
@@ -151,6 +159,14 @@ impl<'a> AnkleSystem<'a> {
                     .chain(model.muscles.iter().map(|m| &m.path)),
             ),
             all_paths: vec![PathKinematics::default(); model.n_ligaments() + model.n_muscles()],
+            maxwell_stiffness: model
+                .ligaments
+                .iter()
+                .map(|l| l.params.maxwell_stiffness())
+                .collect(),
+            switch_values: vec![0.0; 3 * model.n_ligaments() + 4 * model.n_muscles()],
+            last_t: f64::NAN,
+            last_x: vec![f64::NAN; StateLayout::of(model).dim()],
             scratch_x: vec![0.0; StateLayout::of(model).dim()],
             scratch_dx: vec![0.0; StateLayout::of(model).dim()],
         }
@@ -158,6 +174,27 @@ impl<'a> AnkleSystem<'a> {
 
     /// Evaluate every quantity at (t, x); with `dx`, also the state derivative.
     pub fn evaluate(&mut self, t: f64, x: &[f64], dx: Option<&mut [f64]>) {
+        if t != self.last_t || x != self.last_x.as_slice() {
+            self.compute(t, x);
+            self.last_t = t;
+            self.last_x.copy_from_slice(x);
+        }
+        if let Some(dx) = dx {
+            self.write_derivative(x, dx);
+        }
+    }
+
+    /// The kinks of the right-hand side as dimensionless functions that change sign where it
+    /// has one: per ligament strain (slack), tension over cap (tension only), one minus that
+    /// (cap); per muscle tendon strain (slack tendon), fibre length over optimal minus one
+    /// (passive fibre), fibre length over the minimum minus one (held); then per muscle the
+    /// normalised fibre velocity (the force-velocity branches meet there with a jump in
+    /// curvature).
+    pub fn switch_values(&self) -> &[f64] {
+        &self.switch_values
+    }
+
+    fn compute(&mut self, t: f64, x: &[f64]) {
         let model = self.model;
         let lay = self.layout;
         let e = &mut self.eval;
@@ -178,7 +215,9 @@ impl<'a> AnkleSystem<'a> {
         for (i, lig) in model.ligaments.iter().enumerate() {
             let pk = lig_paths[i];
             let x1 = x[lay.ligament(i)];
-            let f = lig.params.force(pk.length, x1);
+            let f = lig
+                .params
+                .force_with(pk.length, x1, self.maxwell_stiffness[i]);
             e.ligament_rates[i] = lig.params.branch_rate(pk.lengthening_speed(qdot), x1);
             e.ligament_forces[i] = f;
             tau[0] -= f * pk.dl_dq[0];
@@ -218,24 +257,54 @@ impl<'a> AnkleSystem<'a> {
         );
         let qdd = solve2(&d.mass_matrix, &rhs);
         e.qddot = [qdd[0], qdd[1]];
+    }
 
-        if let Some(dx) = dx {
-            dx[0] = qda;
-            dx[1] = qds;
-            dx[2] = qdd[0];
-            dx[3] = qdd[1];
-            for i in 0..lay.n_ligaments {
-                dx[lay.ligament(i)] = e.ligament_rates[i];
-            }
-            for (m, mus) in model.muscles.iter().enumerate() {
-                dx[lay.fiber(m)] = e.muscles[m].fiber_velocity;
-                dx[lay.activation(m)] = muscle_activation_rate(
-                    &mus.law,
-                    &mus.params,
-                    e.excitation[m],
-                    x[lay.activation(m)],
-                );
-            }
+    /// Fills the switching functions from the last [`Self::compute`] at state `x`.
+    fn fill_switches(&mut self, x: &[f64]) {
+        let (model, lay, e) = (self.model, self.layout, &self.eval);
+        let sw = &mut self.switch_values;
+        for (i, lig) in model.ligaments.iter().enumerate() {
+            let p = &lig.params;
+            let length = e.ligament_paths[i].length;
+            let tension = (p.elastic_force(length)
+                + self.maxwell_stiffness[i] * x[lay.ligament(i)])
+                / p.max_force;
+            sw[3 * i] = p.strain(length);
+            sw[3 * i + 1] = tension;
+            sw[3 * i + 2] = 1.0 - tension;
+        }
+        let base = 3 * lay.n_ligaments;
+        let weak = base + 3 * lay.n_muscles;
+        for (m, mus) in model.muscles.iter().enumerate() {
+            let st = &e.muscles[m];
+            let p = &mus.params;
+            sw[base + 3 * m] = st.tendon_strain;
+            sw[base + 3 * m + 1] = x[lay.fiber(m)] / p.optimal_fiber_length - 1.0;
+            sw[base + 3 * m + 2] = x[lay.fiber(m)] / p.min_fiber_length() - 1.0;
+            // Also for inactive muscles (no kink there): measured, stopping at these too makes
+            // DOPRI5 200x more accurate at rtol 1e-8 on the ankle model, for reasons not found.
+            sw[weak + m] = st.normalized_velocity;
+        }
+    }
+
+    /// The state derivative from the last [`Self::compute`] at state `x`.
+    fn write_derivative(&self, x: &[f64], dx: &mut [f64]) {
+        let (model, lay, e) = (self.model, self.layout, &self.eval);
+        dx[0] = x[2];
+        dx[1] = x[3];
+        dx[2] = e.qddot[0];
+        dx[3] = e.qddot[1];
+        for i in 0..lay.n_ligaments {
+            dx[lay.ligament(i)] = e.ligament_rates[i];
+        }
+        for (m, mus) in model.muscles.iter().enumerate() {
+            dx[lay.fiber(m)] = e.muscles[m].fiber_velocity;
+            dx[lay.activation(m)] = muscle_activation_rate(
+                &mus.law,
+                &mus.params,
+                e.excitation[m],
+                x[lay.activation(m)],
+            );
         }
     }
 }
@@ -256,6 +325,16 @@ impl OdeSystem for AnkleSystem<'_> {
     }
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         self.evaluate(t, y, Some(dy));
+    }
+
+    fn n_switches(&self) -> usize {
+        self.switch_values.len()
+    }
+
+    fn switches(&mut self, t: f64, y: &[f64], s: &mut [f64]) {
+        self.evaluate(t, y, None);
+        self.fill_switches(y);
+        s.copy_from_slice(&self.switch_values);
     }
 
     /// Joints couple to everything; each ligament branch and each muscle's (fibre, activation)

@@ -812,3 +812,67 @@ proptest! {
         }
     }
 }
+
+/// y' = 1 + 10·max(y − 1, 0) from y(0) = 0: a kink in f at y = 1 (t = 1), and
+/// y(t) = 1 + (e^{10(t−1)} − 1)/10 after it. `switch` exposes y − 1 as its switching function.
+struct Kink {
+    switch: bool,
+    ys: Vec<f64>,
+}
+impl OdeSystem for Kink {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn rhs(&mut self, _: f64, y: &[f64], dy: &mut [f64]) {
+        self.ys.push(y[0]);
+        dy[0] = 1.0 + 10.0 * (y[0] - 1.0).max(0.0);
+    }
+    fn n_switches(&self) -> usize {
+        usize::from(self.switch)
+    }
+    fn switches(&mut self, _: f64, y: &[f64], s: &mut [f64]) {
+        s[0] = y[0] - 1.0;
+    }
+}
+
+#[test]
+fn steps_stop_at_kinks_at_tight_tolerances() {
+    let exact = 1.0 + (10f64.exp() - 1.0) / 10.0;
+    assert!(locates_kinks(1e-9) && !locates_kinks(1e-5));
+    for method in METHODS {
+        let mut errors = [0.0; 2];
+        for (k, switch) in [true, false].into_iter().enumerate() {
+            let mut sys = Kink {
+                switch,
+                ys: Vec::new(),
+            };
+            let (st, out) = ok(
+                method,
+                &mut sys,
+                0.0,
+                &[0.0],
+                &[2.0],
+                &[],
+                &opts(1e-9, 1e-12),
+            );
+            errors[k] = (out[0][0] - exact).abs() / exact;
+            if switch {
+                // A step ended at the kink: the next one starts within 1e-6 past y = 1.
+                assert!(
+                    sys.ys.iter().any(|y| *y > 1.0 && *y - 1.0 < 1e-6),
+                    "{method}: no stop at the kink ({st:?})"
+                );
+            }
+        }
+        eprintln!("{method}: relative error located / straddled {errors:?}");
+        assert!(
+            errors[0] < 1e-8,
+            "{method}: error {:.2e} with the kink located",
+            errors[0]
+        );
+        assert!(
+            errors[1] > 10.0 * errors[0],
+            "{method}: locating the kink should matter here ({errors:?})"
+        );
+    }
+}

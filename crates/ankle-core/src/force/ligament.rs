@@ -118,7 +118,18 @@ impl LigamentParams {
 
     /// Total tension clamp(Fe + k1 x1, 0, max_force): a ligament never pushes.
     pub fn force(&self, length: f64, branch_stretch: f64) -> f64 {
-        let f = self.elastic_force(length) + self.maxwell_stiffness() * branch_stretch;
+        self.force_with(length, branch_stretch, self.maxwell_stiffness())
+    }
+
+    /// [`Self::force`] with k1 = [`Self::maxwell_stiffness`] computed beforehand.
+    #[inline]
+    pub fn force_with(&self, length: f64, branch_stretch: f64, maxwell_stiffness: f64) -> f64 {
+        self.clamp_tension(self.elastic_force(length) + maxwell_stiffness * branch_stretch)
+    }
+
+    /// clamp(f, 0, max_force), written so NaN stays NaN and an unvalidated cap cannot panic.
+    #[inline]
+    fn clamp_tension(&self, f: f64) -> f64 {
         // Not `clamp`: an unvalidated cap must not panic, and NaN must stay NaN.
         if f < 0.0 {
             0.0

@@ -3,7 +3,7 @@
 
 use super::{
     all_finite, failure, fit_step, float_below, h_floor, validate, Course, Integrator, OdeSystem,
-    Options, Problem, Stats,
+    Options, Problem, Stats, Switches,
 };
 use crate::error::{IntegrationFailure, Result};
 
@@ -137,14 +137,17 @@ impl Dopri5 {
 
     /// Fills `yout` with the dense output at `t` in the last step [t_old, t_old + h].
     fn dense(&mut self, t: f64, t_old: f64, h: f64) {
-        let n = self.n;
-        let th = (t - t_old) / h;
-        let th1 = 1.0 - th;
-        let r = &self.rc;
-        for i in 0..n {
-            self.yout[i] = r[i]
-                + th * (r[n + i] + th1 * (r[2 * n + i] + th * (r[3 * n + i] + th1 * r[4 * n + i])));
-        }
+        dense_into(&self.rc, self.n, t, t_old, h, &mut self.yout);
+    }
+}
+
+/// The continuous extension of the step (t_old, h) stored in `rc`, at t, into `out`.
+fn dense_into(rc: &[f64], n: usize, t: f64, t_old: f64, h: f64, out: &mut [f64]) {
+    let th = (t - t_old) / h;
+    let th1 = 1.0 - th;
+    for i in 0..n {
+        out[i] = rc[i]
+            + th * (rc[n + i] + th1 * (rc[2 * n + i] + th * (rc[3 * n + i] + th1 * rc[4 * n + i])));
     }
 }
 
@@ -188,13 +191,19 @@ impl Integrator for Dopri5 {
         }
         .max(o.h_min);
 
+        let mut switches = Switches::new(sys, super::locates_kinks(o.rtol));
+        switches.start(sys, t, &self.y);
+        // A stop just past a located kink (cleared when a step lands there).
+        let mut event_target: Option<f64> = None;
         let expo1 = 0.2 - BETA * 0.75;
         let mut facold: f64 = 1e-4;
         let mut reject = false;
         let mut nonfinite = 0usize;
         let mut last_nonfinite = false;
         loop {
-            let (hh, lands) = fit_step(t, h, o.h_max, target);
+            let (hh, lands) = fit_step(t, h, o.h_max, event_target.unwrap_or(target));
+            let at_event = lands && event_target.is_some();
+            let stop = event_target.unwrap_or(target);
             h = hh;
             if !lands && h < h_floor(t, o) {
                 let why = if last_nonfinite {
@@ -208,10 +217,10 @@ impl Integrator for Dopri5 {
                 return Err(failure(t, &self.y, IntegrationFailure::TooManySteps));
             }
             stats.steps += 1;
-            let t_new = if lands { target } else { t + h };
+            let t_new = if lands { stop } else { t + h };
             // End-point stages of a step that lands on a knot see the left limit of f.
-            let t_last = if lands && course.is_knot(target) {
-                float_below(target)
+            let t_last = if lands && course.is_knot(stop) {
+                float_below(stop)
             } else {
                 t_new
             };
@@ -258,9 +267,22 @@ impl Integrator for Dopri5 {
                 continue;
             }
 
+            self.store_dense(h);
+            if switches.changed(sys, t_new, &self.ynew) && !at_event {
+                // A kink inside the step: redo it up to just past the first one.
+                let (rc, n) = (&self.rc, n);
+                let mut dense = |tm: f64, out: &mut [f64]| dense_into(rc, n, tm, t, h, out);
+                if let Some(tb) = switches.locate(sys, t, t_new, &mut dense, &mut stats) {
+                    stats.rejected += 1;
+                    event_target = Some(tb);
+                    h = tb - t;
+                    continue;
+                }
+            }
+            switches.advance();
+            event_target = None;
             facold = err.max(1e-4);
             stats.accepted += 1;
-            self.store_dense(h);
             let t_old = t;
             t = t_new;
             std::mem::swap(&mut self.y, &mut self.ynew);

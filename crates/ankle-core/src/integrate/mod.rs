@@ -38,6 +38,25 @@ pub trait OdeSystem {
     fn jacobian(&mut self, _t: f64, _y: &[f64], _f: &[f64], _jac: &mut DMatrix<f64>) -> bool {
         false
     }
+    /// Number of switching functions: scalars of (t, y) whose sign changes mark kinks of f
+    /// (an element going slack or taut, a force reaching its cap).
+    fn n_switches(&self) -> usize {
+        0
+    }
+    /// Values of the switching functions at (t, y). Both integrators end a step where one
+    /// changes sign (located on the step's dense output), so no step straddles a kink.
+    fn switches(&mut self, _t: f64, _y: &[f64], _s: &mut [f64]) {}
+}
+
+/// Whether steps stop at kinks (sign changes of the switching functions) at relative
+/// tolerance `rtol`. Straddling a kink costs a local error the error estimate does not see,
+/// which matters at tight tolerances: at rtol 1e-8 on the ankle model the global error
+/// of DOPRI5 drops from 2.1e-7 to 6e-10 and of Radau5 from 1.1e-7 to 1.3e-8. At ordinary
+/// tolerances the kinks are many (fibre velocities cross zero often) and the straddling
+/// error is below the tolerance, while stopping at each would cost 3.6× the work of one
+/// simulated second at rtol 1e-5.
+pub fn locates_kinks(rtol: f64) -> bool {
+    rtol < 1e-6
 }
 
 /// Which integrator [`solve`] uses.
@@ -367,6 +386,142 @@ impl<'p> Course<'p> {
 
     pub fn finished(&self) -> bool {
         self.next_out >= self.t_out.len()
+    }
+}
+
+/// Locates sign changes of a system's switching functions inside a step.
+pub(crate) struct Switches {
+    /// How many of the system's switches are watched (the first ones).
+    active: usize,
+    before: Vec<f64>,
+    after: Vec<f64>,
+    probe: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    y: Vec<f64>,
+}
+
+/// The sign a switching function is classed by (zero counts as "off", as slack is ε <= 0).
+#[inline]
+fn on(v: f64) -> bool {
+    v > 0.0
+}
+
+/// Below this magnitude on both sides a sign change is round-off (a state resting on a
+/// kink), not a crossing; switching functions are dimensionless (strains, force fractions).
+const SWITCH_NOISE: f64 = 1e-12;
+
+#[inline]
+fn flipped(a: f64, b: f64) -> bool {
+    on(a) != on(b) && (a.abs() > SWITCH_NOISE || b.abs() > SWITCH_NOISE)
+}
+
+impl Switches {
+    /// Buffers for `sys` (allocated once per integration); none watched unless `locate`.
+    pub fn new<S: OdeSystem + ?Sized>(sys: &S, locate: bool) -> Self {
+        let m = if locate { sys.n_switches() } else { 0 };
+        let full = m;
+        Self {
+            active: m,
+            before: vec![0.0; full],
+            after: vec![0.0; full],
+            probe: vec![0.0; full],
+            lo: vec![0.0; m],
+            hi: vec![0.0; m],
+            y: vec![0.0; sys.dim()],
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.active == 0
+    }
+
+    /// Values at the start of the next step.
+    pub fn start<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t: f64, y: &[f64]) {
+        if !self.is_empty() {
+            sys.switches(t, y, &mut self.before);
+        }
+    }
+
+    /// Evaluates the switches at a candidate step end; true if any changed sign.
+    pub fn changed<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t: f64, y: &[f64]) -> bool {
+        if self.is_empty() {
+            return false;
+        }
+        sys.switches(t, y, &mut self.after);
+        let m = self.active;
+        self.before[..m]
+            .iter()
+            .zip(&self.after[..m])
+            .any(|(a, b)| flipped(*a, *b))
+    }
+
+    /// The candidate end becomes the next step's start.
+    pub fn advance(&mut self) {
+        std::mem::swap(&mut self.before, &mut self.after);
+    }
+
+    /// First time in (t0, t1] at which some switch has changed sign, on the step's dense
+    /// output `dense(t, y)`: the far end of a bracket of width ≤ 1e-3·(t1 − t0), by a secant
+    /// guess on the earliest crossing, probes half a tolerance either side, then bisection.
+    /// `None` when the crossing is within that width of either end of the step (the step
+    /// stands: a kink at its very start is round-off of the previous stop, one at its end is
+    /// already a stop).
+    pub fn locate<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        t0: f64,
+        t1: f64,
+        dense: &mut dyn FnMut(f64, &mut [f64]),
+        stats: &mut Stats,
+    ) -> Option<f64> {
+        let tol = 1e-3 * (t1 - t0);
+        let (mut lo, mut hi) = (t0, t1);
+        let m = self.active;
+        self.lo.copy_from_slice(&self.before[..m]);
+        self.hi.copy_from_slice(&self.after[..m]);
+        for round in 0..60 {
+            if hi - lo <= tol {
+                break;
+            }
+            let guess = if round % 2 == 0 {
+                // Earliest linear-interpolation root among the switches that change in [lo, hi].
+                let mut g = hi;
+                for (a, b) in self.lo.iter().zip(&self.hi) {
+                    if flipped(*a, *b) {
+                        g = g.min(lo + a / (a - b) * (hi - lo));
+                    }
+                }
+                g
+            } else {
+                0.5 * (lo + hi)
+            };
+            let probes = if round % 2 == 0 {
+                [guess - 0.5 * tol, guess + 0.5 * tol]
+            } else {
+                [guess, f64::NAN]
+            };
+            for tm in probes {
+                if !(tm > lo && tm < hi) || hi - lo <= tol {
+                    continue;
+                }
+                dense(tm, &mut self.y);
+                sys.switches(tm, &self.y, &mut self.probe);
+                stats.rhs_evals += 1;
+                let changed = self.before[..m]
+                    .iter()
+                    .zip(&self.probe[..m])
+                    .any(|(a, b)| flipped(*a, *b));
+                if changed {
+                    hi = tm;
+                    self.hi.copy_from_slice(&self.probe[..m]);
+                } else {
+                    lo = tm;
+                    self.lo.copy_from_slice(&self.probe[..m]);
+                }
+            }
+        }
+        (hi - t0 > 2.0 * tol && hi < t1 - tol).then_some(hi)
     }
 }
 

@@ -10,7 +10,7 @@ use nalgebra::{Complex, DMatrix};
 use super::linalg::{ComplexLu, RealLu};
 use super::{
     all_finite, failure, fit_step, float_below, h_floor, validate, Course, Integrator, OdeSystem,
-    Options, Problem, Stats,
+    Options, Problem, Stats, Switches,
 };
 use crate::error::{IntegrationFailure, Result};
 
@@ -129,6 +129,19 @@ pub struct Radau5 {
     jac: DMatrix<f64>,
     e1: RealLu,
     e2: ComplexLu,
+}
+
+/// Dense output of a step not yet accepted (y at its start, stage increments z), at
+/// s = (t − x_end)/h; the same polynomial as [`Radau5::accept`] builds.
+fn candidate_dense(y: &[f64], z1: &[f64], z2: &[f64], z3: &[f64], s: f64, out: &mut [f64]) {
+    for i in 0..y.len() {
+        let c1 = (z2[i] - z3[i]) / C2M1;
+        let ak = (z1[i] - z2[i]) / C1MC2;
+        let acont3 = (ak - z1[i] / C1) / C2;
+        let c2 = (ak - c1) / C1M1;
+        let c3 = c2 - acont3;
+        out[i] = y[i] + z3[i] + s * (c1 + (s - C2M1) * (c2 + (s - C1M1) * c3));
+    }
 }
 
 impl Radau5 {
@@ -461,6 +474,10 @@ impl Integrator for Radau5 {
         let (mut nsing, mut nonfinite) = (0usize, 0usize);
         let mut cause = Cause::None;
         let mut next = Next::Jacobian;
+        let mut switches = Switches::new(sys, super::locates_kinks(o.rtol));
+        switches.start(sys, x, &self.y);
+        // True while the step is the retry that ends just past a located kink.
+        let mut at_event = false;
 
         loop {
             if !last && h < h_floor(x, o) {
@@ -576,6 +593,25 @@ impl Integrator for Radau5 {
                 };
                 continue;
             }
+
+            // A kink inside the step: redo it up to just past the first one.
+            for i in 0..n {
+                self.tmp[i] = self.y[i] + self.z3[i];
+            }
+            if switches.changed(sys, xph, &self.tmp) && !(at_event && last) {
+                let (y, z1, z2, z3) = (&self.y, &self.z1, &self.z2, &self.z3);
+                let mut dense = |tm: f64, out: &mut [f64]| {
+                    candidate_dense(y, z1, z2, z3, (tm - xph) / (xph - x), out)
+                };
+                if let Some(tb) = switches.locate(sys, x, xph, &mut dense, &mut st) {
+                    st.rejected += 1;
+                    (h, last, target, at_event) = (tb - x, true, tb, true);
+                    next = Next::Decompose;
+                    continue;
+                }
+            }
+            switches.advance();
+            at_event = false;
 
             // Accepted.
             first = false;
