@@ -320,7 +320,7 @@ impl VelocityInverse {
         // as NaN or infinity below (the comparisons are written to let NaN through).
         let (af, c) = (self.af, self.damping);
         let h_at_zero = k - target;
-        if h_at_zero.is_nan() || !(c > 0.0) {
+        if h_at_zero.is_nan() || c.is_nan() || c <= 0.0 {
             return f64::NAN;
         }
         if h_at_zero == 0.0 {

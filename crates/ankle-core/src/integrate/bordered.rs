@@ -138,9 +138,9 @@ impl<T: LuScalar> BorderedLu<T> {
             }
         }
         for &(p, i, v) in &self.coupling {
-            let w = &self.w[i];
-            for q in 0..nb {
-                self.schur[p * nb + q] = self.schur[p * nb + q] - v * w[q];
+            let row = &mut self.schur[p * nb..(p + 1) * nb];
+            for (s, w) in row.iter_mut().zip(&self.w[i]) {
+                *s = *s - v * *w;
             }
         }
         lu_factor(&mut self.schur, &mut self.piv, nb)
