@@ -185,7 +185,8 @@ pub struct Stats {
     /// Attempted steps (= accepted + rejected).
     pub steps: usize,
     pub accepted: usize,
-    /// Rejected attempts of any cause: error test, Newton failure, non-finite values.
+    /// Rejected attempts of any cause: error test, Newton failure, non-finite values, or a
+    /// step redone to end at a kink ([`locates_kinks`]).
     pub rejected: usize,
     /// Right-hand-side calls, including those of finite-difference Jacobians.
     pub rhs_evals: usize,
