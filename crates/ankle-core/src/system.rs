@@ -225,10 +225,8 @@ impl<'a> AnkleSystem<'a> {
             mom += pk.moment_per_newton * f;
             e.ligament_paths[i] = pk;
         }
-        for (m, mus) in model.muscles.iter().enumerate() {
-            let pk = mus_paths[m];
-            let st = self.prepared[m].evaluate(
-                &mus.params,
+        for (m, (prep, &pk)) in self.prepared.iter().zip(mus_paths).enumerate() {
+            let st = prep.evaluate(
                 &model.curves,
                 pk.length,
                 x[lay.fiber(m)],
@@ -387,7 +385,7 @@ impl OdeSystem for AnkleSystem<'_> {
             let base = &e.muscles[m];
             let h = (f64::EPSILON * l_ce.abs().max(1e-5)).sqrt();
             let prep = &self.prepared[m];
-            let up = prep.evaluate(&mus.params, &model.curves, l_mt, l_ce + h, a);
+            let up = prep.evaluate(&model.curves, l_mt, l_ce + h, a);
             let dq = qdd_of(
                 (up.tendon_force - base.tendon_force) / h,
                 &e.muscle_paths[m],
@@ -396,7 +394,7 @@ impl OdeSystem for AnkleSystem<'_> {
             jac[(3, cf)] = dq[1];
             jac[(cf, cf)] = (up.fiber_velocity - base.fiber_velocity) / h;
             let ha = (f64::EPSILON * a.abs().max(1e-5)).sqrt();
-            let ua = prep.evaluate(&mus.params, &model.curves, l_mt, l_ce, a + ha);
+            let ua = prep.evaluate(&model.curves, l_mt, l_ce, a + ha);
             jac[(cf, ca)] = (ua.fiber_velocity - base.fiber_velocity) / ha;
             jac[(ca, ca)] = muscle_activation_rate_da(&mus.law, &mus.params, e.excitation[m], a);
         }

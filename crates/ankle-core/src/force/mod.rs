@@ -13,7 +13,7 @@ pub use muscle::{
     MuscleState,
 };
 pub use spline::NaturalCubicSpline;
-pub use thelen::ThelenParams;
+pub use thelen::{ThelenConstants, ThelenParams};
 
 use crate::error::Result;
 
@@ -47,14 +47,14 @@ pub fn evaluate_muscle(
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PreparedMuscle {
     Paper(MuscleConstants),
-    Thelen2003(ThelenParams),
+    Thelen2003(ThelenConstants),
 }
 
 impl PreparedMuscle {
     pub fn new(law: &MuscleLaw, p: &MuscleParams, c: &MuscleCurves) -> Self {
         match law {
             MuscleLaw::Paper => Self::Paper(MuscleConstants::new(p, c)),
-            MuscleLaw::Thelen2003(tp) => Self::Thelen2003(*tp),
+            MuscleLaw::Thelen2003(tp) => Self::Thelen2003(ThelenConstants::new(p, tp)),
         }
     }
 
@@ -62,7 +62,6 @@ impl PreparedMuscle {
     #[inline]
     pub fn evaluate(
         &self,
-        p: &MuscleParams,
         c: &MuscleCurves,
         mtu_length: f64,
         fiber_length: f64,
@@ -70,7 +69,7 @@ impl PreparedMuscle {
     ) -> MuscleState {
         match self {
             Self::Paper(k) => muscle::evaluate_with(k, c, mtu_length, fiber_length, activation),
-            Self::Thelen2003(tp) => thelen::evaluate(p, tp, mtu_length, fiber_length, activation),
+            Self::Thelen2003(k) => thelen::evaluate_with(k, mtu_length, fiber_length, activation),
         }
     }
 }

@@ -264,6 +264,71 @@ pub fn activation_rate_da(
     }
 }
 
+/// The constants of one Thelen2003 muscle that an evaluation would otherwise recompute (two
+/// sines and four `exp`): built once per simulation by [`ThelenConstants::new`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThelenConstants {
+    params: ThelenParams,
+    max_isometric_force: f64,
+    thickness: f64,
+    min_fiber_length: f64,
+    inv_optimal_fiber_length: f64,
+    tendon_slack_length: f64,
+    inv_tendon_slack_length: f64,
+    velocity_scale: f64,
+    toe_strain: f64,
+    linear_stiffness: f64,
+    /// F_toe/(e^k_toe − 1) and k_toe/ε_toe of the toe region.
+    toe_scale: f64,
+    toe_rate: f64,
+    /// KshapePassive/FmaxMuscleStrain and 1/(e^KshapePassive − 1).
+    passive_rate: f64,
+    passive_scale: f64,
+}
+
+impl ThelenConstants {
+    pub fn new(p: &MuscleParams, tp: &ThelenParams) -> Self {
+        let e0 = p.tendon_strain_at_max_force;
+        let toe = toe_strain(e0);
+        Self {
+            params: *tp,
+            max_isometric_force: p.max_isometric_force,
+            thickness: p.fiber_thickness(),
+            min_fiber_length: min_fiber_length(p, tp),
+            inv_optimal_fiber_length: p.optimal_fiber_length.recip(),
+            tendon_slack_length: p.tendon_slack_length,
+            inv_tendon_slack_length: p.tendon_slack_length.recip(),
+            velocity_scale: p.max_contraction_velocity * p.optimal_fiber_length,
+            toe_strain: toe,
+            linear_stiffness: linear_stiffness(e0),
+            toe_scale: F_TOE / (K_TOE.exp() - 1.0),
+            toe_rate: K_TOE / toe,
+            passive_rate: p.passive_shape / p.passive_strain_at_max_force,
+            passive_scale: (p.passive_shape.exp() - 1.0).recip(),
+        }
+    }
+
+    #[inline]
+    fn tendon_force(&self, strain: f64) -> f64 {
+        if strain > self.toe_strain {
+            self.linear_stiffness * (strain - self.toe_strain) + F_TOE
+        } else if strain > 0.0 {
+            self.toe_scale * ((self.toe_rate * strain).exp() - 1.0)
+        } else {
+            0.0
+        }
+    }
+
+    #[inline]
+    fn passive_force_length(&self, l_norm: f64) -> f64 {
+        if l_norm > 1.0 {
+            ((self.passive_rate * (l_norm - 1.0)).exp() - 1.0) * self.passive_scale
+        } else {
+            0.0
+        }
+    }
+}
+
 /// Evaluates the muscle as `Thelen2003Muscle::calcMuscleLengthInfo`, `calcFiberVelocityInfo`
 /// and `calcMuscleDynamicsInfo` do.
 pub fn evaluate(
@@ -273,20 +338,36 @@ pub fn evaluate(
     fiber_length: f64,
     activation: f64,
 ) -> MuscleState {
-    let l_min = min_fiber_length(p, tp);
+    evaluate_with(
+        &ThelenConstants::new(p, tp),
+        mtu_length,
+        fiber_length,
+        activation,
+    )
+}
+
+/// [`evaluate`] with the muscle's constants computed beforehand (the right-hand side's path).
+#[inline]
+pub fn evaluate_with(
+    k: &ThelenConstants,
+    mtu_length: f64,
+    fiber_length: f64,
+    activation: f64,
+) -> MuscleState {
+    let tp = &k.params;
+    let l_min = k.min_fiber_length;
     let l_ce = if fiber_length < l_min {
         l_min
     } else {
         fiber_length
     };
-    let h = p.fiber_thickness();
-    let cos = cos_pennation(h, l_ce);
+    let cos = cos_pennation(k.thickness, l_ce);
     let tendon_length = mtu_length - l_ce * cos;
-    let tendon_strain = (tendon_length - p.tendon_slack_length) / p.tendon_slack_length;
-    let fse = tendon_force(tendon_strain, p.tendon_strain_at_max_force);
-    let l_norm = l_ce / p.optimal_fiber_length;
+    let tendon_strain = (tendon_length - k.tendon_slack_length) * k.inv_tendon_slack_length;
+    let fse = k.tendon_force(tendon_strain);
+    let l_norm = l_ce * k.inv_optimal_fiber_length;
     let fal = active_force_length(l_norm, tp.kshape_active);
-    let fpe = passive_force_length(l_norm, p.passive_shape, p.passive_strain_at_max_force);
+    let fpe = k.passive_force_length(l_norm);
     let a = tp.clamp_activation(activation);
     let a_fal_fv = fse / cos - fpe;
     let mut fv = a_fal_fv / (a * fal);
@@ -297,7 +378,7 @@ pub fn evaluate(
         v_norm = 0.0;
         fv = 1.0;
     }
-    let f_max = p.max_isometric_force;
+    let f_max = k.max_isometric_force;
     MuscleState {
         fiber_length: l_ce,
         cos_pennation: cos,
@@ -306,7 +387,7 @@ pub fn evaluate(
         tendon_force: f_max * fse,
         active_force: if clamped { 0.0 } else { f_max * a * fal * fv },
         passive_force: f_max * fpe,
-        fiber_velocity: v_norm * p.max_contraction_velocity * p.optimal_fiber_length,
+        fiber_velocity: v_norm * k.velocity_scale,
         normalized_velocity: v_norm,
         force_length: fal,
         force_velocity: fv,
