@@ -401,14 +401,15 @@ pub fn static_equilibrium_fiber_length(
         return Err(fail(format!("non-finite input: {}", describe())));
     }
     let a = activation.max(0.0);
+    let k = MuscleConstants::new(p, c);
+    let h = k.thickness;
     // Tendon minus fibre force along the path, over Fmax, at ṽ = 0.
     let residual = |l_ce: f64| {
-        let cos = p.cos_pennation(l_ce);
-        let strain = (mtu_length - l_ce * cos - p.tendon_slack_length) / p.tendon_slack_length;
-        let f_t = c.tendon_force_strain(strain, p.tendon_strain_at_max_force);
-        let l_norm = l_ce / p.optimal_fiber_length;
-        let f_fibre = a * c.force_length(l_norm)
-            + c.passive_force_length(l_norm, p.passive_shape, p.passive_strain_at_max_force);
+        let cos = ((l_ce - h) * (l_ce + h)).sqrt() / l_ce;
+        let strain = (mtu_length - l_ce * cos - k.tendon_slack_length) * k.inv_tendon_slack_length;
+        let f_t = k.tendon.value(strain);
+        let l_norm = l_ce * k.inv_optimal_fiber_length;
+        let f_fibre = a * c.force_length(l_norm) + k.passive.value(l_norm - 1.0);
         f_t - f_fibre * cos
     };
     let l_min = p.min_fiber_length();
@@ -426,7 +427,6 @@ pub fn static_equilibrium_fiber_length(
     if r_min <= 0.0 {
         return Ok(l_min);
     }
-    let h = p.fiber_thickness();
     let l_slack = along_slack.hypot(h);
     let (mut l0, mut r0) = (l_min, r_min);
     for i in 1..=EQUILIBRIUM_SCAN_INTERVALS {
