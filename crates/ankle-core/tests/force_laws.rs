@@ -809,8 +809,10 @@ proptest! {
         let s = evaluate(&p, &c, l_mt, l_ce, a);
         prop_assert!(s.fiber_velocity.is_finite());
         let g = equilibrium_residual(&p, &c, &s, a);
-        // Relative to the largest term: the tendon pull can reach ~1e4 Fmax at 12 % strain.
-        let scale = 1.0 + s.tendon_force / (p.max_isometric_force * s.cos_pennation);
+        // Relative to the largest term: the tendon pull can reach ~1e4 Fmax at 12 % strain,
+        // the passive fibre force (balanced by damping when a = 0) ~300 Fmax at l̃ = 2.5.
+        let f_pe = c.passive_force_length(s.fiber_length / p.optimal_fiber_length, p.passive_shape, p.passive_strain_at_max_force);
+        let scale = 1.0 + s.tendon_force / (p.max_isometric_force * s.cos_pennation) + f_pe;
         prop_assert!(g.abs() <= 1e-12 * scale, "residual {:e} (scale {})", g, scale);
         prop_assert!(s.tendon_force >= 0.0);
     }
