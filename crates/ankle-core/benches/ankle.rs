@@ -23,8 +23,12 @@ fn bench_rhs(c: &mut Criterion) {
     x[3] = -0.2;
     let mut sys = AnkleSystem::new(&m, &inputs);
     let mut dx = vec![0.0; x.len()];
+    // Alternate between two states: the system reuses its last evaluation for the same (t, x).
+    let mut flip = false;
     c.bench_function("rhs", |b| {
         b.iter(|| {
+            flip = !flip;
+            x[2] = if flip { 0.3 } else { 0.3 + 1e-9 };
             sys.rhs(black_box(0.1), black_box(&x), &mut dx);
             black_box(&dx);
         })
@@ -44,18 +48,23 @@ fn bench_second(c: &mut Criterion) {
     ];
     let mut g = c.benchmark_group("one_second");
     g.sample_size(20);
+    // rtol 1e-5 with atol 1e-7, and with atol = rtol as in the OpenSim comparison (bench/).
     for (name, inputs, q0) in &cases {
-        for method in [Method::Implicit, Method::Rk45] {
+        for (method, atol) in [
+            (Method::Implicit, 1e-7),
+            (Method::Rk45, 1e-7),
+            (Method::Implicit, 1e-5),
+        ] {
             let o = SimulationOptions {
                 method,
                 integrator: Options {
                     rtol: 1e-5,
-                    atol: 1e-7,
+                    atol,
                     ..Options::default()
                 },
                 initial: InitialState::Equilibrium { q: Some(*q0) },
             };
-            g.bench_function(format!("{name}/{method}"), |b| {
+            g.bench_function(format!("{name}/{method}/atol{atol:e}"), |b| {
                 b.iter(|| black_box(simulate(&m, inputs, &t, &o).unwrap()))
             });
         }
