@@ -8,7 +8,9 @@ use nalgebra::{Matrix2, Vector2, Vector3};
 
 use crate::dynamics::ankle_dynamics;
 use crate::force::muscle::MuscleState;
-use crate::force::{muscle_activation_rate, muscle_activation_rate_da, PreparedMuscle};
+use crate::force::{
+    muscle_activation_rate, muscle_activation_rate_da, PreparedLigament, PreparedMuscle,
+};
 use crate::inputs::Inputs;
 use crate::integrate::OdeSystem;
 use crate::kinematics::{pose, Pose};
@@ -126,8 +128,8 @@ pub struct AnkleSystem<'a> {
     paths: PathTable,
     /// Path kinematics of all elements in table order (ligaments, then muscles).
     all_paths: Vec<PathKinematics>,
-    /// Each ligament's Maxwell spring k1 (a constant with an `exp`).
-    maxwell_stiffness: Vec<f64>,
+    /// Each ligament's law with its constants.
+    ligaments: Vec<PreparedLigament>,
     /// Switching functions ([`Self::switch_values`]), filled on request.
     switch_values: Vec<f64>,
     /// (t, x) of the last evaluation: an integrator asking again (the end of a step, then the
@@ -159,10 +161,10 @@ impl<'a> AnkleSystem<'a> {
                     .chain(model.muscles.iter().map(|m| &m.path)),
             ),
             all_paths: vec![PathKinematics::default(); model.n_ligaments() + model.n_muscles()],
-            maxwell_stiffness: model
+            ligaments: model
                 .ligaments
                 .iter()
-                .map(|l| l.params.maxwell_stiffness())
+                .map(|l| PreparedLigament::new(&l.params))
                 .collect(),
             switch_values: vec![0.0; 3 * model.n_ligaments() + 4 * model.n_muscles()],
             last_t: f64::NAN,
@@ -212,13 +214,10 @@ impl<'a> AnkleSystem<'a> {
         self.paths
             .evaluate(&e.pose, &model.reference_point, &mut self.all_paths);
         let (lig_paths, mus_paths) = self.all_paths.split_at(lay.n_ligaments);
-        for (i, lig) in model.ligaments.iter().enumerate() {
-            let pk = lig_paths[i];
+        for (i, (lig, &pk)) in self.ligaments.iter().zip(lig_paths).enumerate() {
             let x1 = x[lay.ligament(i)];
-            let f = lig
-                .params
-                .force_with(pk.length, x1, self.maxwell_stiffness[i]);
-            e.ligament_rates[i] = lig.params.branch_rate(pk.lengthening_speed(qdot), x1);
+            let f = lig.force(pk.length, x1);
+            e.ligament_rates[i] = lig.branch_rate(pk.lengthening_speed(qdot), x1);
             e.ligament_forces[i] = f;
             tau[0] -= f * pk.dl_dq[0];
             tau[1] -= f * pk.dl_dq[1];
@@ -261,13 +260,10 @@ impl<'a> AnkleSystem<'a> {
     fn fill_switches(&mut self, x: &[f64]) {
         let (model, lay, e) = (self.model, self.layout, &self.eval);
         let sw = &mut self.switch_values;
-        for (i, lig) in model.ligaments.iter().enumerate() {
-            let p = &lig.params;
+        for (i, lig) in self.ligaments.iter().enumerate() {
             let length = e.ligament_paths[i].length;
-            let tension = (p.elastic_force(length)
-                + self.maxwell_stiffness[i] * x[lay.ligament(i)])
-                / p.max_force;
-            sw[3 * i] = p.strain(length);
+            let tension = lig.unclamped_tension(length, x[lay.ligament(i)]) / lig.max_force();
+            sw[3 * i] = lig.strain(length);
             sw[3 * i + 1] = tension;
             sw[3 * i + 2] = 1.0 - tension;
         }
@@ -365,12 +361,12 @@ impl OdeSystem for AnkleSystem<'_> {
         let qdd_of = |df: f64, pk: &PathKinematics| {
             minv * Vector2::new(-df * pk.dl_dq[0], -df * pk.dl_dq[1])
         };
-        for (i, lig) in model.ligaments.iter().enumerate() {
+        for (i, (lig, spec)) in self.ligaments.iter().zip(&model.ligaments).enumerate() {
             let c = lay.ligament(i);
-            let p = &lig.params;
-            let total = p.elastic_force(e.ligament_paths[i].length) + p.maxwell_stiffness() * y[c];
+            let p = &spec.params;
+            let total = lig.unclamped_tension(e.ligament_paths[i].length, y[c]);
             let df = if total > 0.0 && total < p.max_force {
-                p.maxwell_stiffness()
+                lig.maxwell_stiffness()
             } else {
                 0.0
             };

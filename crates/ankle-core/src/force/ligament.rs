@@ -145,3 +145,76 @@ impl LigamentParams {
         lengthening_speed - branch_stretch / self.relaxation_tau1
     }
 }
+
+/// One ligament's law with its constants computed once per simulation (k1 has an `exp`; the
+/// reciprocals save two divisions per evaluation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreparedLigament {
+    resting_length: f64,
+    inv_resting_length: f64,
+    elastic_a: f64,
+    elastic_b: f64,
+    maxwell_stiffness: f64,
+    inv_relaxation_tau1: f64,
+    max_force: f64,
+}
+
+impl PreparedLigament {
+    pub fn new(p: &LigamentParams) -> Self {
+        Self {
+            resting_length: p.resting_length,
+            inv_resting_length: p.resting_length.recip(),
+            elastic_a: p.elastic_a,
+            elastic_b: p.elastic_b,
+            maxwell_stiffness: p.maxwell_stiffness(),
+            inv_relaxation_tau1: p.relaxation_tau1.recip(),
+            max_force: p.max_force,
+        }
+    }
+
+    pub fn maxwell_stiffness(&self) -> f64 {
+        self.maxwell_stiffness
+    }
+
+    /// Strain ε = (l − L0)/L0.
+    #[inline]
+    pub fn strain(&self, length: f64) -> f64 {
+        (length - self.resting_length) * self.inv_resting_length
+    }
+
+    /// Fe + k1 x1 before the clamp (N).
+    #[inline]
+    pub fn unclamped_tension(&self, length: f64, branch_stretch: f64) -> f64 {
+        let eps = self.strain(length);
+        // Written so that a NaN length gives NaN, not a slack ligament.
+        let elastic = if eps <= 0.0 {
+            0.0
+        } else {
+            self.elastic_a * (self.elastic_b * eps).exp_m1()
+        };
+        elastic + self.maxwell_stiffness * branch_stretch
+    }
+
+    /// [`LigamentParams::force`].
+    #[inline]
+    pub fn force(&self, length: f64, branch_stretch: f64) -> f64 {
+        let f = self.unclamped_tension(length, branch_stretch);
+        if f < 0.0 {
+            0.0
+        } else if f > self.max_force {
+            self.max_force
+        } else {
+            f
+        }
+    }
+
+    /// [`LigamentParams::branch_rate`].
+    #[inline]
+    pub fn branch_rate(&self, lengthening_speed: f64, branch_stretch: f64) -> f64 {
+        lengthening_speed - branch_stretch * self.inv_relaxation_tau1
+    }
+
+    pub fn max_force(&self) -> f64 {
+        self.max_force
+    }
+}

@@ -7,7 +7,7 @@ pub mod spline;
 pub mod thelen;
 
 pub use curves::{MuscleCurves, FORCE_LENGTH_SOURCE};
-pub use ligament::{LigamentParams, DEFAULT_LIGAMENT_MAX_FORCE};
+pub use ligament::{LigamentParams, PreparedLigament, DEFAULT_LIGAMENT_MAX_FORCE};
 pub use muscle::{
     activation_rate, evaluate, static_equilibrium_fiber_length, MuscleConstants, MuscleParams,
     MuscleState,

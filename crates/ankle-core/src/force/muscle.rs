@@ -258,8 +258,11 @@ pub fn evaluate_with(
     } else {
         fiber_length
     };
-    let cos = ((l_ce - h) * (l_ce + h)).sqrt() / l_ce;
-    let tendon_length = mtu_length - l_ce * cos;
+    // r = l cos θ; one division gives both cos θ = r/l and 1/cos θ = l/r (r ≥ 0.1 l: held).
+    let r = ((l_ce - h) * (l_ce + h)).sqrt();
+    let inv = (l_ce * r).recip();
+    let cos = r * r * inv;
+    let tendon_length = mtu_length - r;
     let tendon_strain = (tendon_length - k.tendon_slack_length) * k.inv_tendon_slack_length;
     let f_t = k.tendon.value(tendon_strain);
     let l_norm = l_ce * k.inv_optimal_fiber_length;
@@ -267,7 +270,9 @@ pub fn evaluate_with(
     let f_pe = k.passive.value(l_norm - 1.0);
     let a = if activation < 0.0 { 0.0 } else { activation };
     let active_gain = a * f_l;
-    let v_norm = k.velocity.solve(active_gain, f_t / cos - f_pe);
+    let v_norm = k
+        .velocity
+        .solve(active_gain, f_t * l_ce * l_ce * inv - f_pe);
     let f_v = c.force_velocity(v_norm);
     let f_max = k.max_isometric_force;
     let mut fiber_velocity = v_norm * k.velocity_scale;
