@@ -1,0 +1,140 @@
+//! One OpenSim muscle into a muscle of this model (properties with OpenSim's class defaults).
+
+use super::*;
+
+/// Property `tag` of a muscle, or OpenSim 4.6's class default (noted in the report).
+pub(super) fn prop(
+    f: Node,
+    tag: &str,
+    default: Option<f64>,
+    fname: &str,
+    report: &mut ImportReport,
+) -> Result<(f64, String)> {
+    match text(f, tag) {
+        Some(_) => Ok((float(f, tag)?, format!("{fname} {tag}"))),
+        None => match default {
+            Some(d) => {
+                report.notes.push(format!(
+                    "{fname}: {tag} absent, OpenSim 4.6 default {d} used"
+                ));
+                Ok((d, format!("{fname} {tag} absent: OpenSim 4.6 default")))
+            }
+            None => Err(err(format!("{fname}: missing <{tag}>"))),
+        },
+    }
+}
+
+pub(super) fn muscle_spec(
+    f: Node,
+    class: &str,
+    fname: &str,
+    path: Vec<PathPointSpec>,
+    report: &mut ImportReport,
+) -> Result<MuscleSpec> {
+    let name = fname.strip_suffix("_r").unwrap_or(fname).to_string();
+    let mut p = |tag: &str, d: Option<f64>| prop(f, tag, d, fname, report);
+    let (fmax, s_fmax) = p("max_isometric_force", None)?;
+    let (lopt, s_lopt) = p("optimal_fiber_length", None)?;
+    let (lts, s_lts) = p("tendon_slack_length", None)?;
+    let (pen, s_pen) = p("pennation_angle_at_optimal", Some(0.0))?;
+    let (vmax, s_vmax) = p("max_contraction_velocity", Some(10.0))?;
+    let thelen = class == "Thelen2003Muscle";
+    let (tau_a, s_tau_a) = p(
+        "activation_time_constant",
+        Some(if thelen {
+            td::ACTIVATION_TIME_CONSTANT
+        } else {
+            0.01
+        }),
+    )?;
+    let (tau_d, s_tau_d) = p(
+        "deactivation_time_constant",
+        Some(if thelen {
+            td::DEACTIVATION_TIME_CONSTANT
+        } else {
+            0.04
+        }),
+    )?;
+    let (min_act, s_min_act) = p("minimum_activation", Some(td::MINIMUM_ACTIVATION))?;
+    let (max_pen, s_max_pen) = p("maximum_pennation_angle", Some(td::MAXIMUM_PENNATION_ANGLE))?;
+    let (e0t, s_e0t, e0m, s_e0m, kpe, s_kpe, kact, s_kact, af, s_af, flen, s_flen, thr, s_thr);
+    if thelen {
+        (e0t, s_e0t) = p("FmaxTendonStrain", Some(td::FMAX_TENDON_STRAIN))?;
+        (e0m, s_e0m) = p("FmaxMuscleStrain", Some(td::FMAX_MUSCLE_STRAIN))?;
+        (kpe, s_kpe) = p("KshapePassive", Some(td::KSHAPE_PASSIVE))?;
+        (kact, s_kact) = p("KshapeActive", Some(td::KSHAPE_ACTIVE))?;
+        (af, s_af) = p("Af", Some(td::AF))?;
+        (flen, s_flen) = p("Flen", Some(td::FLEN))?;
+        (thr, s_thr) = p(
+            "fv_linear_extrap_threshold",
+            Some(td::FV_LINEAR_EXTRAP_THRESHOLD),
+        )?;
+    } else {
+        // Millard2012EquilibriumMuscle: curve objects with their own parameters; the nearest
+        // Thelen2003 parameters (docs/osim-import.md).
+        let curve = |tag: &str, prop: &str| -> Option<f64> {
+            child(f, tag).and_then(|c| float(c, prop).ok())
+        };
+        let tendon = curve("TendonForceLengthCurve", "strain_at_one_norm_force").unwrap_or(0.049);
+        let passive = curve("FiberForceLengthCurve", "strain_at_one_norm_force").unwrap_or(0.7);
+        let ecc = curve(
+            "ForceVelocityCurve",
+            "max_eccentric_velocity_force_multiplier",
+        )
+        .unwrap_or(1.4);
+        e0t = tendon;
+        s_e0t = format!("{fname} TendonForceLengthCurve strain_at_one_norm_force (Millard; Thelen tendon with the same strain at Fmax)");
+        e0m = passive;
+        s_e0m = format!("{fname} FiberForceLengthCurve strain_at_one_norm_force (Millard)");
+        kpe = td::KSHAPE_PASSIVE;
+        s_kpe = "Thelen2003 default KshapePassive (Millard's passive curve is a quintic Bezier; approximation)".into();
+        kact = td::KSHAPE_ACTIVE;
+        s_kact = "Thelen2003 default KshapeActive (Millard's active curve is a Bezier with a shallow ascending limb; approximation)".into();
+        af = td::AF;
+        s_af = "Thelen2003 default Af (Millard's force-velocity is a Bezier through concentric_slope_at_vmax etc.; approximation)".into();
+        flen = ecc.max(1.0 + 1e-6);
+        s_flen =
+            format!("{fname} ForceVelocityCurve max_eccentric_velocity_force_multiplier (Millard)");
+        thr = td::FV_LINEAR_EXTRAP_THRESHOLD;
+        s_thr = "Thelen2003 default".into();
+        report.unsupported.push(Unsupported {
+            name: fname.to_string(),
+            kind: class.to_string(),
+            why: "Millard2012 curves (quintic Bezier active, passive, tendon and force-velocity \
+                  curves, fibre damping) approximated by the Thelen2003 curve set with the \
+                  same strains at Fmax and eccentric force limit; forces differ by up to ~10 % \
+                  of Fmax (docs/osim-import.md)"
+                .into(),
+        });
+    }
+    let full_name = Some(fname.to_string());
+    Ok(MuscleSpec {
+        name,
+        full_name,
+        path,
+        max_isometric_force: sn(fmax, s_fmax),
+        optimal_fiber_length: sn(lopt, s_lopt),
+        tendon_slack_length: sn(lts, s_lts),
+        pennation_at_optimal_deg: sn(pen.to_degrees(), format!("{s_pen} ({pen} rad)")),
+        max_contraction_velocity: sn(vmax, s_vmax),
+        activation_time_constant: sn(tau_a, s_tau_a),
+        deactivation_time_constant: sn(tau_d, s_tau_d),
+        tendon_strain_at_max_force: sn(e0t, s_e0t),
+        passive_strain_at_max_force: sn(e0m, s_e0m),
+        passive_shape: sn(kpe, s_kpe),
+        curve_set: Some(CurveSetName::Thelen2003),
+        thelen2003: Some(Thelen2003Spec {
+            kshape_active: Some(sn(kact, s_kact)),
+            af: Some(sn(af, s_af)),
+            flen: Some(sn(flen, s_flen)),
+            fv_linear_extrap_threshold: Some(sn(thr, s_thr)),
+            maximum_pennation_angle_deg: Some(sn(
+                max_pen.to_degrees(),
+                format!("{s_max_pen} ({max_pen} rad)"),
+            )),
+            minimum_activation: Some(sn(min_act, s_min_act)),
+            notes: None,
+        }),
+        notes: None,
+    })
+}
