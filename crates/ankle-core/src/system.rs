@@ -345,10 +345,10 @@ impl OdeSystem for AnkleSystem<'_> {
         })
     }
 
-    /// Structured Jacobian: finite differences of the full right-hand side only for the four
-    /// joint states; ligament and activation columns analytically; fibre-length columns from
-    /// one muscle's own evaluation (a fibre state acts on the joints only through its tendon
-    /// force, and activation not at all on the tendon force).
+    /// Structured Jacobian: finite differences of the full right-hand side only for the two
+    /// joint angles; joint-rate columns, ligament and activation columns analytically;
+    /// fibre-length columns from one muscle's own evaluation (a fibre state acts on the joints
+    /// only through its tendon force, and activation not at all on the tendon force).
     fn jacobian(&mut self, t: f64, y: &[f64], f: &[f64], jac: &mut nalgebra::DMatrix<f64>) -> bool {
         let model = self.model;
         let lay = self.layout;
@@ -394,8 +394,28 @@ impl OdeSystem for AnkleSystem<'_> {
             jac[(cf, ca)] = (ua.fiber_velocity - base.fiber_velocity) / ha;
             jac[(ca, ca)] = muscle_activation_rate_da(&mus.law, &mus.params, e.excitation[m], a);
         }
-        // Joint columns: every element depends on the pose, so take the whole right-hand side.
-        for j in 0..4 {
+        // Joint-rate columns, analytically: only q̇ itself, the bias c(q, q̇) and the ligament
+        // lengthening speeds depend on q̇ (c is quadratic in q̇: a central difference is exact).
+        let qdot = [y[StateLayout::QDOT], y[StateLayout::QDOT + 1]];
+        for j in 0..2 {
+            let col = StateLayout::QDOT + j;
+            let h = 1e-3 * (1.0 + qdot[j].abs());
+            let (mut up, mut down) = (qdot, qdot);
+            up[j] += h;
+            down[j] -= h;
+            let dc = (ankle_dynamics(model, &e.pose, up).bias
+                - ankle_dynamics(model, &e.pose, down).bias)
+                / (2.0 * h);
+            let dq = minv * Vector2::new(-dc[0], -dc[1]);
+            jac[(j, col)] = 1.0;
+            jac[(2, col)] = dq[0];
+            jac[(3, col)] = dq[1];
+            for (i, pk) in e.ligament_paths.iter().enumerate() {
+                jac[(lay.ligament(i), col)] = pk.dl_dq[j];
+            }
+        }
+        // Joint-angle columns: every element depends on the pose, so take the whole right-hand side.
+        for j in 0..2 {
             self.scratch_x.copy_from_slice(y);
             let h = (f64::EPSILON * y[j].abs().max(1e-5)).sqrt();
             self.scratch_x[j] += h;
