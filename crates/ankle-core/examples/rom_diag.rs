@@ -54,7 +54,7 @@ fn main() {
                 q[1].to_degrees()
             );
             let mut lt = [0.0; 2];
-            for (i, pk) in e.ligament_paths.iter().enumerate() {
+            for (i, pk) in e.ligament_paths().iter().enumerate() {
                 let f = e.ligament_forces[i];
                 let t = [-f * pk.dl_dq[0], -f * pk.dl_dq[1]];
                 lt[0] += t[0];

@@ -77,10 +77,11 @@ pub struct Evaluation {
     pub excitation: Vec<f64>,
     /// External moment on the foot in physical `O` axes (N·m).
     pub external_moment: Vector3<f64>,
-    pub ligament_paths: Vec<PathKinematics>,
+    /// Path kinematics of every element: ligaments, then muscles ([`Self::ligament_paths`],
+    /// [`Self::muscle_paths`]).
+    pub paths: Vec<PathKinematics>,
     pub ligament_forces: Vec<f64>,
     pub ligament_rates: Vec<f64>,
-    pub muscle_paths: Vec<PathKinematics>,
     pub muscles: Vec<MuscleState>,
     /// Generalised forces of all elements (N·m about each joint axis).
     pub element_torque: [f64; 2],
@@ -100,10 +101,9 @@ impl Evaluation {
             pose: pose(model, 0.0, 0.0),
             excitation: vec![0.0; nm],
             external_moment: Vector3::zeros(),
-            ligament_paths: vec![PathKinematics::default(); nl],
+            paths: vec![PathKinematics::default(); nl + nm],
             ligament_forces: vec![0.0; nl],
             ligament_rates: vec![0.0; nl],
-            muscle_paths: vec![PathKinematics::default(); nm],
             muscles: vec![MuscleState::default(); nm],
             element_torque: [0.0; 2],
             element_moment: Vector3::zeros(),
@@ -113,6 +113,14 @@ impl Evaluation {
             mass_matrix: Matrix2::identity(),
             qddot: [0.0; 2],
         }
+    }
+
+    pub fn ligament_paths(&self) -> &[PathKinematics] {
+        &self.paths[..self.ligament_forces.len()]
+    }
+
+    pub fn muscle_paths(&self) -> &[PathKinematics] {
+        &self.paths[self.ligament_forces.len()..]
     }
 }
 
@@ -126,8 +134,6 @@ pub struct AnkleSystem<'a> {
     prepared: Vec<PreparedMuscle>,
     /// Every element's joint-crossing segments (ligaments, then muscles).
     paths: PathTable,
-    /// Path kinematics of all elements in table order (ligaments, then muscles).
-    all_paths: Vec<PathKinematics>,
     /// Each ligament's law with its constants.
     ligaments: Vec<PreparedLigament>,
     /// Switching functions ([`Self::switch_values`]), filled on request.
@@ -160,7 +166,6 @@ impl<'a> AnkleSystem<'a> {
                     .map(|l| &l.path)
                     .chain(model.muscles.iter().map(|m| &m.path)),
             ),
-            all_paths: vec![PathKinematics::default(); model.n_ligaments() + model.n_muscles()],
             ligaments: model
                 .ligaments
                 .iter()
@@ -212,8 +217,8 @@ impl<'a> AnkleSystem<'a> {
         let mut mom = Vector3::zeros();
 
         self.paths
-            .evaluate(&e.pose, &model.reference_point, &mut self.all_paths);
-        let (lig_paths, mus_paths) = self.all_paths.split_at(lay.n_ligaments);
+            .evaluate(&e.pose, &model.reference_point, &mut e.paths);
+        let (lig_paths, mus_paths) = e.paths.split_at(lay.n_ligaments);
         for (i, (lig, &pk)) in self.ligaments.iter().zip(lig_paths).enumerate() {
             let x1 = x[lay.ligament(i)];
             let f = lig.force(pk.length, x1);
@@ -222,7 +227,6 @@ impl<'a> AnkleSystem<'a> {
             tau[0] -= f * pk.dl_dq[0];
             tau[1] -= f * pk.dl_dq[1];
             mom += pk.moment_per_newton * f;
-            e.ligament_paths[i] = pk;
         }
         for (m, (prep, &pk)) in self.prepared.iter().zip(mus_paths).enumerate() {
             let st = prep.evaluate(
@@ -235,7 +239,6 @@ impl<'a> AnkleSystem<'a> {
             tau[0] -= f * pk.dl_dq[0];
             tau[1] -= f * pk.dl_dq[1];
             mom += pk.moment_per_newton * f;
-            e.muscle_paths[m] = pk;
             e.muscles[m] = st;
         }
         e.element_torque = tau;
@@ -258,23 +261,22 @@ impl<'a> AnkleSystem<'a> {
 
     /// Fills the switching functions from the last [`Self::compute`] at state `x`.
     fn fill_switches(&mut self, x: &[f64]) {
-        let (model, lay, e) = (self.model, self.layout, &self.eval);
+        let (lay, e) = (self.layout, &self.eval);
         let sw = &mut self.switch_values;
-        for (i, lig) in self.ligaments.iter().enumerate() {
-            let length = e.ligament_paths[i].length;
-            let tension = lig.unclamped_tension(length, x[lay.ligament(i)]) / lig.max_force();
-            sw[3 * i] = lig.strain(length);
+        for (i, (lig, pk)) in self.ligaments.iter().zip(e.ligament_paths()).enumerate() {
+            let tension = lig.unclamped_tension(pk.length, x[lay.ligament(i)]) / lig.max_force();
+            sw[3 * i] = lig.strain(pk.length);
             sw[3 * i + 1] = tension;
             sw[3 * i + 2] = 1.0 - tension;
         }
         let base = 3 * lay.n_ligaments;
         let weak = base + 3 * lay.n_muscles;
-        for (m, mus) in model.muscles.iter().enumerate() {
-            let st = &e.muscles[m];
-            let p = &mus.params;
+        for (m, (prep, st)) in self.prepared.iter().zip(&e.muscles).enumerate() {
+            let (g, l_ce) = (prep.mtu(), x[lay.fiber(m)]);
             sw[base + 3 * m] = st.tendon_strain;
-            sw[base + 3 * m + 1] = x[lay.fiber(m)] / p.optimal_fiber_length - 1.0;
-            sw[base + 3 * m + 2] = x[lay.fiber(m)] / p.min_fiber_length() - 1.0;
+            sw[base + 3 * m + 1] = l_ce * g.inv_optimal_fiber_length - 1.0;
+            // The curve set's own holding length (Thelen2003 holds at its maximum pennation).
+            sw[base + 3 * m + 2] = l_ce / g.min_fiber_length - 1.0;
             // Also for inactive muscles (no kink there): measured, stopping at these too makes
             // DOPRI5 200x more accurate at rtol 1e-8 on the ankle model, for reasons not found.
             sw[weak + m] = st.normalized_velocity;
@@ -361,30 +363,29 @@ impl OdeSystem for AnkleSystem<'_> {
         let qdd_of = |df: f64, pk: &PathKinematics| {
             minv * Vector2::new(-df * pk.dl_dq[0], -df * pk.dl_dq[1])
         };
-        for (i, (lig, spec)) in self.ligaments.iter().zip(&model.ligaments).enumerate() {
+        for (i, (lig, pk)) in self.ligaments.iter().zip(e.ligament_paths()).enumerate() {
             let c = lay.ligament(i);
-            let p = &spec.params;
-            let total = lig.unclamped_tension(e.ligament_paths[i].length, y[c]);
-            let df = if total > 0.0 && total < p.max_force {
+            let total = lig.unclamped_tension(pk.length, y[c]);
+            let df = if total > 0.0 && total < lig.max_force() {
                 lig.maxwell_stiffness()
             } else {
                 0.0
             };
-            let dq = qdd_of(df, &e.ligament_paths[i]);
+            let dq = qdd_of(df, pk);
             jac[(2, c)] = dq[0];
             jac[(3, c)] = dq[1];
-            jac[(c, c)] = -1.0 / p.relaxation_tau1;
+            jac[(c, c)] = lig.branch_rate_d_stretch();
         }
         for (m, mus) in model.muscles.iter().enumerate() {
             let (cf, ca) = (lay.fiber(m), lay.activation(m));
-            let (l_mt, l_ce, a) = (e.muscle_paths[m].length, y[cf], y[ca]);
+            let (l_mt, l_ce, a) = (e.muscle_paths()[m].length, y[cf], y[ca]);
             let base = &e.muscles[m];
             let h = (f64::EPSILON * l_ce.abs().max(1e-5)).sqrt();
             let prep = &self.prepared[m];
             let up = prep.evaluate(&model.curves, l_mt, l_ce + h, a);
             let dq = qdd_of(
                 (up.tendon_force - base.tendon_force) / h,
-                &e.muscle_paths[m],
+                &e.muscle_paths()[m],
             );
             jac[(2, cf)] = dq[0];
             jac[(3, cf)] = dq[1];
@@ -410,7 +411,7 @@ impl OdeSystem for AnkleSystem<'_> {
             jac[(j, col)] = 1.0;
             jac[(2, col)] = dq[0];
             jac[(3, col)] = dq[1];
-            for (i, pk) in e.ligament_paths.iter().enumerate() {
+            for (i, pk) in e.ligament_paths().iter().enumerate() {
                 jac[(lay.ligament(i), col)] = pk.dl_dq[j];
             }
         }

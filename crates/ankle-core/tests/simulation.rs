@@ -207,7 +207,7 @@ fn mechanical_energy_never_increases_without_inputs() {
             energy += integral(
                 |len| p.elastic_force(len),
                 p.resting_length,
-                e.ligament_paths[i].length,
+                e.ligament_paths()[i].length,
             );
         }
         for (j, mu) in m.muscles.iter().enumerate() {

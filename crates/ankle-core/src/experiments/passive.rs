@@ -154,7 +154,7 @@ pub fn quasi_static_point(model: &Model, q: [f64; 2]) -> Result<QuasiStaticPoint
     let e = &sys.eval;
     let mut lt = [0.0; 2];
     let mut lm = Vector3::zeros();
-    for (i, pk) in e.ligament_paths.iter().enumerate() {
+    for (i, pk) in e.ligament_paths().iter().enumerate() {
         let f = e.ligament_forces[i];
         lt[0] -= f * pk.dl_dq[0];
         lt[1] -= f * pk.dl_dq[1];

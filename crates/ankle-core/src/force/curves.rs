@@ -168,11 +168,42 @@ impl MuscleCurves {
 
 /// (exp(k s/s1) − 1)/(exp(k) − 1) for s > 0, else 0; equals 1 at s = s1. NaN propagates.
 fn exp_curve(s: f64, k: f64, s1: f64) -> (f64, f64) {
-    if s <= 0.0 {
-        return (0.0, 0.0);
+    ExpCurve::new(k, s1).value_d(s)
+}
+
+/// f(s) = (exp(k s/s1) − 1)/(exp(k) − 1) for s > 0, else 0, with k/s1 and 1/(e^k − 1) stored
+/// (the muscle keeps one per curve for the whole simulation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ExpCurve {
+    rate: f64,
+    scale: f64,
+}
+
+impl ExpCurve {
+    pub(crate) fn new(shape: f64, strain_at_one: f64) -> Self {
+        Self {
+            rate: shape / strain_at_one,
+            scale: shape.exp_m1().recip(),
+        }
     }
-    // exp_m1 keeps the toe region accurate at tiny strains.
-    let em1 = (k * s / s1).exp_m1();
-    let scale = k.exp_m1().recip();
-    (em1 * scale, k / s1 * (em1 + 1.0) * scale)
+
+    /// Written so that NaN propagates instead of reading as a slack element; exp_m1 keeps the
+    /// toe region accurate at tiny strains.
+    #[inline]
+    pub(crate) fn value(&self, s: f64) -> f64 {
+        if s <= 0.0 {
+            0.0
+        } else {
+            (self.rate * s).exp_m1() * self.scale
+        }
+    }
+
+    /// Value and derivative d f/ds.
+    pub(crate) fn value_d(&self, s: f64) -> (f64, f64) {
+        if s <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let em1 = (self.rate * s).exp_m1();
+        (em1 * self.scale, self.rate * (em1 + 1.0) * self.scale)
+    }
 }

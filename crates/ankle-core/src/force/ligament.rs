@@ -118,26 +118,7 @@ impl LigamentParams {
 
     /// Total tension clamp(Fe + k1 x1, 0, max_force): a ligament never pushes.
     pub fn force(&self, length: f64, branch_stretch: f64) -> f64 {
-        self.force_with(length, branch_stretch, self.maxwell_stiffness())
-    }
-
-    /// [`Self::force`] with k1 = [`Self::maxwell_stiffness`] computed beforehand.
-    #[inline]
-    pub fn force_with(&self, length: f64, branch_stretch: f64, maxwell_stiffness: f64) -> f64 {
-        self.clamp_tension(self.elastic_force(length) + maxwell_stiffness * branch_stretch)
-    }
-
-    /// clamp(f, 0, max_force), written so NaN stays NaN and an unvalidated cap cannot panic.
-    #[inline]
-    fn clamp_tension(&self, f: f64) -> f64 {
-        // Not `clamp`: an unvalidated cap must not panic, and NaN must stay NaN.
-        if f < 0.0 {
-            0.0
-        } else if f > self.max_force {
-            self.max_force
-        } else {
-            f
-        }
+        PreparedLigament::new(self).force(length, branch_stretch)
     }
 
     /// Rate of the Maxwell spring stretch: ẋ1 = l̇ − x1/τ1.
@@ -199,6 +180,7 @@ impl PreparedLigament {
     #[inline]
     pub fn force(&self, length: f64, branch_stretch: f64) -> f64 {
         let f = self.unclamped_tension(length, branch_stretch);
+        // Not `clamp`: an unvalidated cap must not panic, and NaN must stay NaN.
         if f < 0.0 {
             0.0
         } else if f > self.max_force {
@@ -216,5 +198,10 @@ impl PreparedLigament {
 
     pub fn max_force(&self) -> f64 {
         self.max_force
+    }
+
+    /// ∂ẋ1/∂x1 = −1/τ1.
+    pub fn branch_rate_d_stretch(&self) -> f64 {
+        -self.inv_relaxation_tau1
     }
 }

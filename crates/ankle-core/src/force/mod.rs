@@ -9,8 +9,8 @@ pub mod thelen;
 pub use curves::{MuscleCurves, FORCE_LENGTH_SOURCE};
 pub use ligament::{LigamentParams, PreparedLigament, DEFAULT_LIGAMENT_MAX_FORCE};
 pub use muscle::{
-    activation_rate, evaluate, static_equilibrium_fiber_length, MuscleConstants, MuscleParams,
-    MuscleState,
+    activation_rate, evaluate, static_equilibrium_fiber_length, MtuConstants, MuscleConstants,
+    MuscleParams, MuscleState,
 };
 pub use spline::NaturalCubicSpline;
 pub use thelen::{ThelenConstants, ThelenParams};
@@ -55,6 +55,14 @@ impl PreparedMuscle {
         match law {
             MuscleLaw::Paper => Self::Paper(MuscleConstants::new(p, c)),
             MuscleLaw::Thelen2003(tp) => Self::Thelen2003(ThelenConstants::new(p, tp)),
+        }
+    }
+
+    /// The constants both curve sets share (fibre geometry, where the fibre is held).
+    pub fn mtu(&self) -> &MtuConstants {
+        match self {
+            Self::Paper(k) => &k.mtu,
+            Self::Thelen2003(k) => &k.mtu,
         }
     }
 

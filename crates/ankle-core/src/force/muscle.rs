@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::curves::MuscleCurves;
+use super::curves::{ExpCurve, MuscleCurves};
 use crate::error::{AnkleError, Result};
 
 /// Cosine of the largest pennation angle at which the fibre is held (OpenSim: acos(0.1) ≈ 84.26°).
@@ -158,19 +158,46 @@ pub struct MuscleState {
     pub force_velocity: f64,
 }
 
+/// The constants of a muscle-tendon unit that both curve sets use, computed once per simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MtuConstants {
+    pub max_isometric_force: f64,
+    /// h = l_opt sin θ0.
+    pub thickness: f64,
+    /// Where the curve set holds the fibre (its own rule).
+    pub min_fiber_length: f64,
+    pub inv_optimal_fiber_length: f64,
+    pub tendon_slack_length: f64,
+    pub inv_tendon_slack_length: f64,
+    /// v_max · l_opt (m/s per unit ṽ).
+    pub velocity_scale: f64,
+}
+
+impl MtuConstants {
+    pub fn new(p: &MuscleParams, min_fiber_length: f64) -> Self {
+        Self {
+            max_isometric_force: p.max_isometric_force,
+            thickness: p.fiber_thickness(),
+            min_fiber_length,
+            inv_optimal_fiber_length: p.optimal_fiber_length.recip(),
+            tendon_slack_length: p.tendon_slack_length,
+            inv_tendon_slack_length: p.tendon_slack_length.recip(),
+            velocity_scale: p.max_contraction_velocity * p.optimal_fiber_length,
+        }
+    }
+
+    /// Tendon strain at MTU length `mtu_length` with the fibre's path projection `along`.
+    #[inline]
+    pub fn tendon_strain(&self, mtu_length: f64, along: f64) -> f64 {
+        (mtu_length - along - self.tendon_slack_length) * self.inv_tendon_slack_length
+    }
+}
+
 /// The constants of one muscle under the paper's curve set that an evaluation would otherwise
 /// recompute (a sine and two `expm1`): built once per simulation by [`MuscleConstants::new`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MuscleConstants {
-    max_isometric_force: f64,
-    /// h = l_opt sin θ0.
-    thickness: f64,
-    min_fiber_length: f64,
-    inv_optimal_fiber_length: f64,
-    tendon_slack_length: f64,
-    inv_tendon_slack_length: f64,
-    /// v_max · l_opt (m/s per unit ṽ).
-    velocity_scale: f64,
+    pub mtu: MtuConstants,
     tendon: ExpCurve,
     passive: ExpCurve,
     velocity: VelocityInverse,
@@ -179,41 +206,10 @@ pub struct MuscleConstants {
 impl MuscleConstants {
     pub fn new(p: &MuscleParams, c: &MuscleCurves) -> Self {
         Self {
-            max_isometric_force: p.max_isometric_force,
-            thickness: p.fiber_thickness(),
-            min_fiber_length: p.min_fiber_length(),
-            inv_optimal_fiber_length: p.optimal_fiber_length.recip(),
-            tendon_slack_length: p.tendon_slack_length,
-            inv_tendon_slack_length: p.tendon_slack_length.recip(),
-            velocity_scale: p.max_contraction_velocity * p.optimal_fiber_length,
+            mtu: MtuConstants::new(p, p.min_fiber_length()),
             tendon: ExpCurve::new(c.tendon_shape, p.tendon_strain_at_max_force),
             passive: ExpCurve::new(p.passive_shape, p.passive_strain_at_max_force),
             velocity: VelocityInverse::new(c),
-        }
-    }
-}
-
-/// f(s) = (exp(k s/s1) − 1)/(exp(k) − 1) for s > 0, else 0, with k/s1 and 1/(e^k − 1) stored.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct ExpCurve {
-    rate: f64,
-    scale: f64,
-}
-
-impl ExpCurve {
-    fn new(shape: f64, strain_at_one: f64) -> Self {
-        Self {
-            rate: shape / strain_at_one,
-            scale: shape.exp_m1().recip(),
-        }
-    }
-    /// Written so that NaN propagates instead of reading as a slack element.
-    #[inline]
-    fn value(&self, s: f64) -> f64 {
-        if s <= 0.0 {
-            0.0
-        } else {
-            (self.rate * s).exp_m1() * self.scale
         }
     }
 }
@@ -250,7 +246,8 @@ pub fn evaluate_with(
     fiber_length: f64,
     activation: f64,
 ) -> MuscleState {
-    let (h, l_min) = (k.thickness, k.min_fiber_length);
+    let g = &k.mtu;
+    let (h, l_min) = (g.thickness, g.min_fiber_length);
     let held = fiber_length <= l_min;
     // Comparison form keeps a NaN state NaN instead of silently holding it.
     let l_ce = if fiber_length < l_min {
@@ -263,9 +260,9 @@ pub fn evaluate_with(
     let inv = (l_ce * r).recip();
     let cos = r * r * inv;
     let tendon_length = mtu_length - r;
-    let tendon_strain = (tendon_length - k.tendon_slack_length) * k.inv_tendon_slack_length;
+    let tendon_strain = g.tendon_strain(mtu_length, r);
     let f_t = k.tendon.value(tendon_strain);
-    let l_norm = l_ce * k.inv_optimal_fiber_length;
+    let l_norm = l_ce * g.inv_optimal_fiber_length;
     let f_l = c.force_length(l_norm);
     let f_pe = k.passive.value(l_norm - 1.0);
     let a = if activation < 0.0 { 0.0 } else { activation };
@@ -274,8 +271,8 @@ pub fn evaluate_with(
         .velocity
         .solve(active_gain, f_t * l_ce * l_ce * inv - f_pe);
     let f_v = c.force_velocity(v_norm);
-    let f_max = k.max_isometric_force;
-    let mut fiber_velocity = v_norm * k.velocity_scale;
+    let f_max = g.max_isometric_force;
+    let mut fiber_velocity = v_norm * g.velocity_scale;
     if held && fiber_velocity < 0.0 {
         fiber_velocity = 0.0;
     }
@@ -407,13 +404,12 @@ pub fn static_equilibrium_fiber_length(
     }
     let a = activation.max(0.0);
     let k = MuscleConstants::new(p, c);
-    let h = k.thickness;
+    let h = k.mtu.thickness;
     // Tendon minus fibre force along the path, over Fmax, at ṽ = 0.
     let residual = |l_ce: f64| {
         let cos = ((l_ce - h) * (l_ce + h)).sqrt() / l_ce;
-        let strain = (mtu_length - l_ce * cos - k.tendon_slack_length) * k.inv_tendon_slack_length;
-        let f_t = k.tendon.value(strain);
-        let l_norm = l_ce * k.inv_optimal_fiber_length;
+        let f_t = k.tendon.value(k.mtu.tendon_strain(mtu_length, l_ce * cos));
+        let l_norm = l_ce * k.mtu.inv_optimal_fiber_length;
         let f_fibre = a * c.force_length(l_norm) + k.passive.value(l_norm - 1.0);
         f_t - f_fibre * cos
     };

@@ -23,7 +23,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::muscle::{MuscleParams, MuscleState};
+use super::muscle::{MtuConstants, MuscleParams, MuscleState};
 use crate::error::{AnkleError, Result};
 
 /// Toe-region shape of the Thelen tendon curve.
@@ -269,13 +269,7 @@ pub fn activation_rate_da(
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ThelenConstants {
     params: ThelenParams,
-    max_isometric_force: f64,
-    thickness: f64,
-    min_fiber_length: f64,
-    inv_optimal_fiber_length: f64,
-    tendon_slack_length: f64,
-    inv_tendon_slack_length: f64,
-    velocity_scale: f64,
+    pub mtu: MtuConstants,
     toe_strain: f64,
     linear_stiffness: f64,
     /// F_toe/(e^k_toe − 1) and k_toe/ε_toe of the toe region.
@@ -292,13 +286,7 @@ impl ThelenConstants {
         let toe = toe_strain(e0);
         Self {
             params: *tp,
-            max_isometric_force: p.max_isometric_force,
-            thickness: p.fiber_thickness(),
-            min_fiber_length: min_fiber_length(p, tp),
-            inv_optimal_fiber_length: p.optimal_fiber_length.recip(),
-            tendon_slack_length: p.tendon_slack_length,
-            inv_tendon_slack_length: p.tendon_slack_length.recip(),
-            velocity_scale: p.max_contraction_velocity * p.optimal_fiber_length,
+            mtu: MtuConstants::new(p, min_fiber_length(p, tp)),
             toe_strain: toe,
             linear_stiffness: linear_stiffness(e0),
             toe_scale: F_TOE / (K_TOE.exp() - 1.0),
@@ -354,18 +342,18 @@ pub fn evaluate_with(
     fiber_length: f64,
     activation: f64,
 ) -> MuscleState {
-    let tp = &k.params;
-    let l_min = k.min_fiber_length;
+    let (tp, g) = (&k.params, &k.mtu);
+    let l_min = g.min_fiber_length;
     let l_ce = if fiber_length < l_min {
         l_min
     } else {
         fiber_length
     };
-    let cos = cos_pennation(k.thickness, l_ce);
+    let cos = cos_pennation(g.thickness, l_ce);
     let tendon_length = mtu_length - l_ce * cos;
-    let tendon_strain = (tendon_length - k.tendon_slack_length) * k.inv_tendon_slack_length;
+    let tendon_strain = g.tendon_strain(mtu_length, l_ce * cos);
     let fse = k.tendon_force(tendon_strain);
-    let l_norm = l_ce * k.inv_optimal_fiber_length;
+    let l_norm = l_ce * g.inv_optimal_fiber_length;
     let fal = active_force_length(l_norm, tp.kshape_active);
     let fpe = k.passive_force_length(l_norm);
     let a = tp.clamp_activation(activation);
@@ -378,7 +366,7 @@ pub fn evaluate_with(
         v_norm = 0.0;
         fv = 1.0;
     }
-    let f_max = k.max_isometric_force;
+    let f_max = g.max_isometric_force;
     MuscleState {
         fiber_length: l_ce,
         cos_pennation: cos,
@@ -387,7 +375,7 @@ pub fn evaluate_with(
         tendon_force: f_max * fse,
         active_force: if clamped { 0.0 } else { f_max * a * fal * fv },
         passive_force: f_max * fpe,
-        fiber_velocity: v_norm * k.velocity_scale,
+        fiber_velocity: v_norm * g.velocity_scale,
         normalized_velocity: v_norm,
         force_length: fal,
         force_velocity: fv,

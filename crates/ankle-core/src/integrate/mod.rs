@@ -392,8 +392,6 @@ impl<'p> Course<'p> {
 
 /// Locates sign changes of a system's switching functions inside a step.
 pub(crate) struct Switches {
-    /// How many of the system's switches are watched (the first ones).
-    active: usize,
     before: Vec<f64>,
     after: Vec<f64>,
     probe: Vec<f64>,
@@ -417,16 +415,19 @@ fn flipped(a: f64, b: f64) -> bool {
     on(a) != on(b) && (a.abs() > SWITCH_NOISE || b.abs() > SWITCH_NOISE)
 }
 
+/// Whether any switch has changed sign between the values `from` and `to`.
+fn any_flipped(from: &[f64], to: &[f64]) -> bool {
+    from.iter().zip(to).any(|(a, b)| flipped(*a, *b))
+}
+
 impl Switches {
     /// Buffers for `sys` (allocated once per integration); none watched unless `locate`.
     pub fn new<S: OdeSystem + ?Sized>(sys: &S, locate: bool) -> Self {
         let m = if locate { sys.n_switches() } else { 0 };
-        let full = m;
         Self {
-            active: m,
-            before: vec![0.0; full],
-            after: vec![0.0; full],
-            probe: vec![0.0; full],
+            before: vec![0.0; m],
+            after: vec![0.0; m],
+            probe: vec![0.0; m],
             lo: vec![0.0; m],
             hi: vec![0.0; m],
             y: vec![0.0; sys.dim()],
@@ -434,7 +435,7 @@ impl Switches {
     }
 
     pub fn is_empty(&self) -> bool {
-        self.active == 0
+        self.before.is_empty()
     }
 
     /// Values at the start of the next step.
@@ -450,11 +451,7 @@ impl Switches {
             return false;
         }
         sys.switches(t, y, &mut self.after);
-        let m = self.active;
-        self.before[..m]
-            .iter()
-            .zip(&self.after[..m])
-            .any(|(a, b)| flipped(*a, *b))
+        any_flipped(&self.before, &self.after)
     }
 
     /// The candidate end becomes the next step's start.
@@ -478,9 +475,8 @@ impl Switches {
     ) -> Option<f64> {
         let tol = 1e-3 * (t1 - t0);
         let (mut lo, mut hi) = (t0, t1);
-        let m = self.active;
-        self.lo.copy_from_slice(&self.before[..m]);
-        self.hi.copy_from_slice(&self.after[..m]);
+        self.lo.copy_from_slice(&self.before);
+        self.hi.copy_from_slice(&self.after);
         for round in 0..60 {
             if hi - lo <= tol {
                 break;
@@ -509,16 +505,12 @@ impl Switches {
                 dense(tm, &mut self.y);
                 sys.switches(tm, &self.y, &mut self.probe);
                 stats.rhs_evals += 1;
-                let changed = self.before[..m]
-                    .iter()
-                    .zip(&self.probe[..m])
-                    .any(|(a, b)| flipped(*a, *b));
-                if changed {
+                if any_flipped(&self.before, &self.probe) {
                     hi = tm;
-                    self.hi.copy_from_slice(&self.probe[..m]);
+                    self.hi.copy_from_slice(&self.probe);
                 } else {
                     lo = tm;
-                    self.lo.copy_from_slice(&self.probe[..m]);
+                    self.lo.copy_from_slice(&self.probe);
                 }
             }
         }

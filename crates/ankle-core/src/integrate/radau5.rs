@@ -131,15 +131,22 @@ pub struct Radau5 {
     e2: ComplexLu,
 }
 
+/// Coefficients (c1, c2, c3) of the collocation polynomial of one component from its stage
+/// increments z: y(x_end + s h) = y_end + s (c1 + (s − C2M1)(c2 + (s − C1M1) c3)).
+#[inline]
+fn collocation(z1: f64, z2: f64, z3: f64) -> [f64; 3] {
+    let c1 = (z2 - z3) / C2M1;
+    let ak = (z1 - z2) / C1MC2;
+    let acont3 = (ak - z1 / C1) / C2;
+    let c2 = (ak - c1) / C1M1;
+    [c1, c2, c2 - acont3]
+}
+
 /// Dense output of a step not yet accepted (y at its start, stage increments z), at
-/// s = (t − x_end)/h; the same polynomial as [`Radau5::accept`] builds.
+/// s = (t − x_end)/h: the polynomial [`Radau5::accept`] keeps.
 fn candidate_dense(y: &[f64], z1: &[f64], z2: &[f64], z3: &[f64], s: f64, out: &mut [f64]) {
     for i in 0..y.len() {
-        let c1 = (z2[i] - z3[i]) / C2M1;
-        let ak = (z1[i] - z2[i]) / C1MC2;
-        let acont3 = (ak - z1[i] / C1) / C2;
-        let c2 = (ak - c1) / C1M1;
-        let c3 = c2 - acont3;
+        let [c1, c2, c3] = collocation(z1[i], z2[i], z3[i]);
         out[i] = y[i] + z3[i] + s * (c1 + (s - C2M1) * (c2 + (s - C1M1) * c3));
     }
 }
@@ -396,13 +403,9 @@ impl Radau5 {
     /// Accepts the step: y += z3 and the collocation polynomial for dense output and prediction.
     fn accept(&mut self) {
         for i in 0..self.n {
-            let (z1, z2, z3) = (self.z1[i], self.z2[i], self.z3[i]);
-            self.y[i] += z3;
-            self.cont1[i] = (z2 - z3) / C2M1;
-            let ak = (z1 - z2) / C1MC2;
-            let acont3 = (ak - z1 / C1) / C2;
-            self.cont2[i] = (ak - self.cont1[i]) / C1M1;
-            self.cont3[i] = self.cont2[i] - acont3;
+            let [c1, c2, c3] = collocation(self.z1[i], self.z2[i], self.z3[i]);
+            self.y[i] += self.z3[i];
+            (self.cont1[i], self.cont2[i], self.cont3[i]) = (c1, c2, c3);
         }
     }
 
@@ -595,8 +598,10 @@ impl Integrator for Radau5 {
             }
 
             // A kink inside the step: redo it up to just past the first one.
-            for i in 0..n {
-                self.tmp[i] = self.y[i] + self.z3[i];
+            if !switches.is_empty() {
+                for i in 0..n {
+                    self.tmp[i] = self.y[i] + self.z3[i];
+                }
             }
             if switches.changed(sys, xph, &self.tmp) && !(at_event && last) {
                 let (y, z1, z2, z3) = (&self.y, &self.z1, &self.z2, &self.z3);
