@@ -1,6 +1,6 @@
 //! Forward simulation (inputs → motion) and prescribed motion (motion → moments, tensions).
 
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::{DMatrix, Matrix2, Vector2};
 
 use crate::error::{AnkleError, Result};
 use crate::force::{muscle_static_equilibrium_fiber_length, NaturalCubicSpline};
@@ -363,9 +363,28 @@ struct PrescribedSystem<'a> {
     qs: NaturalCubicSpline,
     full: Vec<f64>,
     full_dx: Vec<f64>,
+    /// Jacobian of the full state (joint columns unused).
+    full_jac: DMatrix<f64>,
 }
 
-impl PrescribedSystem<'_> {
+impl<'a> PrescribedSystem<'a> {
+    fn new(
+        inner: AnkleSystem<'a>,
+        qa: NaturalCubicSpline,
+        qs: NaturalCubicSpline,
+        x0: &[f64],
+    ) -> Self {
+        let n = x0.len();
+        Self {
+            inner,
+            qa,
+            qs,
+            full: x0.to_vec(),
+            full_dx: vec![0.0; n],
+            full_jac: DMatrix::zeros(n, n),
+        }
+    }
+
     fn set_joints(&mut self, t: f64) -> [f64; 2] {
         let (a, ad, add) = spline_d2(&self.qa, t);
         let (s, sd, sdd) = spline_d2(&self.qs, t);
@@ -386,6 +405,23 @@ impl OdeSystem for PrescribedSystem<'_> {
         self.full[4..].copy_from_slice(y);
         self.inner.evaluate(t, &self.full, Some(&mut self.full_dx));
         dy.copy_from_slice(&self.full_dx[4..]);
+    }
+    /// The internal states couple only within each element: block diagonal, no border.
+    fn structure(&self) -> Option<crate::integrate::Structure> {
+        let inner = self.inner.structure()?;
+        Some(crate::integrate::Structure {
+            border: Vec::new(),
+            blocks: inner.blocks.iter().map(|&[i, j]| [i - 4, j - 4]).collect(),
+        })
+    }
+    /// The full system's element columns at the prescribed joint state.
+    fn jacobian(&mut self, t: f64, y: &[f64], _f: &[f64], jac: &mut DMatrix<f64>) -> bool {
+        self.set_joints(t);
+        self.full[4..].copy_from_slice(y);
+        self.inner
+            .structured_jacobian(t, &self.full, None, &mut self.full_jac);
+        jac.copy_from(&self.full_jac.view((4, 4), (y.len(), y.len())));
+        true
     }
 }
 
@@ -418,20 +454,9 @@ pub fn prescribe(
     let cols = columns(model, Mode::Prescribed);
     let width = cols.len();
     let mut data = vec![0.0; t_out.len() * width];
-    let mut sys = PrescribedSystem {
-        inner: AnkleSystem::new(model, inputs),
-        qa: qa.clone(),
-        qs: qs.clone(),
-        full: x0.clone(),
-        full_dx: vec![0.0; x0.len()],
-    };
-    let mut probe = PrescribedSystem {
-        inner: AnkleSystem::new(model, inputs),
-        qa,
-        qs,
-        full: x0.clone(),
-        full_dx: vec![0.0; x0.len()],
-    };
+    let mut sys =
+        PrescribedSystem::new(AnkleSystem::new(model, inputs), qa.clone(), qs.clone(), &x0);
+    let mut probe = PrescribedSystem::new(AnkleSystem::new(model, inputs), qa, qs, &x0);
     let mut knots: Vec<f64> = inputs.knots();
     knots.extend_from_slice(&motion.times);
     knots.sort_by(|a, b| a.total_cmp(b));
@@ -489,4 +514,56 @@ pub fn prescribe(
         stats,
         final_state,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The prescribed system's structured Jacobian against central differences of its
+    /// right-hand side, mid-sweep with every element loaded (default model, TA active).
+    #[test]
+    fn prescribed_jacobian_matches_finite_differences() {
+        let m = Model::default_model();
+        let mut u = vec![0.02; m.n_muscles()];
+        u[m.muscle_index("tib_ant").unwrap()] = 0.4;
+        let inputs = Inputs::constant(&u, [0.0; 3]);
+        let times = vec![0.0, 0.5, 1.0];
+        let qa = NaturalCubicSpline::new(times.clone(), vec![-0.3, 0.1, 0.25]).unwrap();
+        let qs = NaturalCubicSpline::new(times, vec![0.0, 0.1, -0.05]).unwrap();
+        let t = 0.4;
+        let mut x0 = rest_state(&m, &inputs, t, [qa.eval(t), qs.eval(t)]).unwrap();
+        let lay = StateLayout::of(&m);
+        for i in 0..lay.n_ligaments {
+            x0[lay.ligament(i)] = 1e-4 * (i as f64 - 5.0);
+        }
+        for j in 0..lay.n_muscles {
+            x0[lay.fiber(j)] *= 1.01;
+            x0[lay.activation(j)] = 0.3;
+        }
+        let mut sys = PrescribedSystem::new(AnkleSystem::new(&m, &inputs), qa, qs, &x0);
+        let y = x0[4..].to_vec();
+        let n = y.len();
+        assert!(sys.structure().unwrap().is_valid(n));
+        let mut f = vec![0.0; n];
+        sys.rhs(t, &y, &mut f);
+        let mut jac = DMatrix::zeros(n, n);
+        assert!(sys.jacobian(t, &y, &f, &mut jac));
+        let mut worst = 0.0f64;
+        for c in 0..n {
+            let h = 1e-6 * y[c].abs().max(1e-3);
+            let (mut yp, mut ym) = (y.clone(), y.clone());
+            yp[c] += h;
+            ym[c] -= h;
+            let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+            sys.rhs(t, &yp, &mut fp);
+            sys.rhs(t, &ym, &mut fm);
+            for r in 0..n {
+                let fd = (fp[r] - fm[r]) / (2.0 * h);
+                let scale = 1.0 + fd.abs().max(jac[(r, c)].abs());
+                worst = worst.max((fd - jac[(r, c)]).abs() / scale);
+            }
+        }
+        assert!(worst < 1e-4, "prescribed Jacobian differs by {worst:.3e}");
+    }
 }

@@ -352,6 +352,22 @@ impl OdeSystem for AnkleSystem<'_> {
     /// fibre-length columns from one muscle's own evaluation (a fibre state acts on the joints
     /// only through its tendon force, and activation not at all on the tendon force).
     fn jacobian(&mut self, t: f64, y: &[f64], f: &[f64], jac: &mut nalgebra::DMatrix<f64>) -> bool {
+        self.structured_jacobian(t, y, Some(f), jac);
+        true
+    }
+}
+
+impl AnkleSystem<'_> {
+    /// The [`OdeSystem::jacobian`] of the full state; with `f = None` (f(t, y) unknown) the
+    /// joint columns are left zero, which is all a prescribed motion needs (its joints are
+    /// not states).
+    pub fn structured_jacobian(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        f: Option<&[f64]>,
+        jac: &mut nalgebra::DMatrix<f64>,
+    ) {
         let model = self.model;
         let lay = self.layout;
         let n = lay.dim();
@@ -395,6 +411,9 @@ impl OdeSystem for AnkleSystem<'_> {
             jac[(cf, ca)] = (ua.fiber_velocity - base.fiber_velocity) / ha;
             jac[(ca, ca)] = muscle_activation_rate_da(&mus.law, &mus.params, e.excitation[m], a);
         }
+        let Some(f) = f else {
+            return;
+        };
         // Joint-rate columns, analytically: only q̇ itself, the bias c(q, q̇) and the ligament
         // lengthening speeds depend on q̇ (c is quadratic in q̇: a central difference is exact).
         let qdot = [y[StateLayout::QDOT], y[StateLayout::QDOT + 1]];
@@ -432,6 +451,5 @@ impl OdeSystem for AnkleSystem<'_> {
             self.scratch_x = x;
             self.scratch_dx = dx;
         }
-        true
     }
 }

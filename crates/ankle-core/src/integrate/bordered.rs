@@ -19,9 +19,9 @@ pub struct Structure {
 }
 
 impl Structure {
-    /// Every index in exactly one place, border small enough.
+    /// Every index in exactly one place, border small enough (it may be empty: block diagonal).
     pub fn is_valid(&self, n: usize) -> bool {
-        if self.border.is_empty() || self.border.len() > MAX_BORDER {
+        if self.border.len() > MAX_BORDER {
             return false;
         }
         let mut seen = vec![false; n];
@@ -272,6 +272,28 @@ mod tests {
                 }
                 assert!((s - orig[i]).norm() < 1e-12);
             }
+        }
+    }
+
+    /// With no border the matrix is block diagonal (a prescribed motion's).
+    #[test]
+    fn empty_border_is_block_diagonal() {
+        let s = Structure {
+            border: vec![],
+            blocks: vec![[0, 2], [1, 1]],
+        };
+        assert!(s.is_valid(3));
+        #[rustfmt::skip]
+        let a = [2.0, 0.0, 0.5,
+                 0.0, 4.0, 0.0,
+                 -1.0, 0.0, 3.0];
+        let mut lu = BorderedLu::new(3, s);
+        lu.factor(&a).unwrap();
+        let mut x = [1.0, 2.0, 3.0];
+        lu.solve_in_place(&mut x);
+        for i in 0..3 {
+            let r: f64 = (0..3).map(|j| a[i * 3 + j] * x[j]).sum();
+            assert!((r - [1.0, 2.0, 3.0][i]).abs() < 1e-14);
         }
     }
 
