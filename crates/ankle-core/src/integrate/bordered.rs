@@ -51,10 +51,15 @@ impl Structure {
 pub struct BorderedLu<T> {
     n: usize,
     structure: Structure,
-    /// Inverse of each block, row-major 2×2 (a 1×1 block uses entry 0).
-    block_inv: Vec<[T; 4]>,
+    /// Inverse of each 1×1 block `(i, 1/a_ii)` and each 2×2 block `(i, j, row-major inverse)`,
+    /// kept apart so the solve loops carry no branch.
+    single_inv: Vec<(usize, T)>,
+    pair_inv: Vec<(usize, usize, [T; 4])>,
     /// Row i of `W = E⁻¹ A[blocks, border]` (rows of border unknowns unused).
     w: Vec<[T; MAX_BORDER]>,
+    /// The nonzero entries `(i, q, W[i, q])` of W: what the back-substitution reads (the
+    /// ankle's activation rows and the fibre rows' joint-rate columns are zero).
+    w_entries: Vec<(usize, usize, T)>,
     /// The nonzero entries `(p, i, A[border p, i])` of the border rows outside the border:
     /// the only ones the Schur complement and the solve need (the joint-angle rows of the
     /// ankle's matrix have none).
@@ -68,10 +73,13 @@ impl<T: LuScalar> BorderedLu<T> {
     pub fn new(n: usize, structure: Structure) -> Self {
         let nb = structure.border.len();
         let zero = T::from(0.0);
+        let singles = structure.blocks.iter().filter(|b| b[0] == b[1]).count();
         Self {
             n,
-            block_inv: vec![[zero; 4]; structure.blocks.len()],
+            single_inv: Vec::with_capacity(singles),
+            pair_inv: Vec::with_capacity(structure.blocks.len() - singles),
             w: vec![[zero; MAX_BORDER]; n],
+            w_entries: Vec::with_capacity(nb * n),
             coupling: Vec::with_capacity(nb * n),
             schur: vec![zero; nb * nb],
             piv: vec![0; nb],
@@ -96,16 +104,28 @@ impl<T: LuScalar> BorderedLu<T> {
         let nb = self.structure.border.len();
         let border = &self.structure.border;
         let ok = |v: f64| v > 0.0 && v.is_finite();
-        for (k, &[i, j]) in self.structure.blocks.iter().enumerate() {
+        self.single_inv.clear();
+        self.pair_inv.clear();
+        self.w_entries.clear();
+        // W's zeros are where a block's rows have no border entry (kept out of the solve).
+        let zero = T::from(0.0);
+        for &[i, j] in &self.structure.blocks {
             if i == j {
                 let e = entry(i, i);
                 if !ok(e.magnitude()) {
                     return Err(Singular { column: i });
                 }
                 let inv = T::from(1.0) / e;
-                self.block_inv[k][0] = inv;
+                self.single_inv.push((i, inv));
                 for (c, &col) in border.iter().enumerate() {
-                    self.w[i][c] = inv * entry(i, col);
+                    let x = entry(i, col);
+                    if x.is_zero() {
+                        self.w[i][c] = zero;
+                    } else {
+                        let v = inv * x;
+                        self.w[i][c] = v;
+                        self.w_entries.push((i, c, v));
+                    }
                 }
             } else {
                 let (p, q, r, s) = (entry(i, i), entry(i, j), entry(j, i), entry(j, j));
@@ -115,11 +135,24 @@ impl<T: LuScalar> BorderedLu<T> {
                 }
                 let d = T::from(1.0) / det;
                 let m = [s * d, -(q * d), -(r * d), p * d];
-                self.block_inv[k] = m;
+                self.pair_inv.push((i, j, m));
+                // Row j of the inverse is zero in column i when a_ji = 0 (the ankle's
+                // activation rows): then w_j is zero wherever a_j,col is.
+                let lower = !r.is_zero();
                 for (c, &col) in border.iter().enumerate() {
                     let (x, y) = (entry(i, col), entry(j, col));
-                    self.w[i][c] = m[0] * x + m[1] * y;
-                    self.w[j][c] = m[2] * x + m[3] * y;
+                    if x.is_zero() && y.is_zero() {
+                        self.w[i][c] = zero;
+                        self.w[j][c] = zero;
+                        continue;
+                    }
+                    let (wi, wj) = (m[0] * x + m[1] * y, m[2] * x + m[3] * y);
+                    self.w[i][c] = wi;
+                    self.w[j][c] = wj;
+                    self.w_entries.push((i, c, wi));
+                    if lower || !y.is_zero() {
+                        self.w_entries.push((j, c, wj));
+                    }
                 }
             }
         }
@@ -151,15 +184,13 @@ impl<T: LuScalar> BorderedLu<T> {
         let nb = self.structure.border.len();
         let zero = T::from(0.0);
         // y = E⁻¹ b on the blocks.
-        for (k, &[i, j]) in self.structure.blocks.iter().enumerate() {
-            let m = self.block_inv[k];
-            if i == j {
-                b[i] = m[0] * b[i];
-            } else {
-                let (x, y) = (b[i], b[j]);
-                b[i] = m[0] * x + m[1] * y;
-                b[j] = m[2] * x + m[3] * y;
-            }
+        for &(i, inv) in &self.single_inv {
+            b[i] = inv * b[i];
+        }
+        for &(i, j, m) in &self.pair_inv {
+            let (x, y) = (b[i], b[j]);
+            b[i] = m[0] * x + m[1] * y;
+            b[j] = m[2] * x + m[3] * y;
         }
         // Border: S x_B = b_B − A[B, blocks] y.
         let mut r = [zero; MAX_BORDER];
@@ -174,19 +205,8 @@ impl<T: LuScalar> BorderedLu<T> {
             b[row] = r[p];
         }
         // Back-substitute the blocks: x = y − W x_B.
-        let back = |b: &mut [T], idx: usize| {
-            let w = &self.w[idx];
-            let mut s = b[idx];
-            for q in 0..nb {
-                s = s - w[q] * r[q];
-            }
-            b[idx] = s;
-        };
-        for &[i, j] in &self.structure.blocks {
-            back(b, i);
-            if i != j {
-                back(b, j);
-            }
+        for &(i, q, v) in &self.w_entries {
+            b[i] = b[i] - v * r[q];
         }
     }
 }
