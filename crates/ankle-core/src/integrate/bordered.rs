@@ -295,6 +295,39 @@ mod tests {
         }
     }
 
+    /// Structural zeros as in the ankle's matrix (an activation-like row with no fibre or
+    /// border entry, a block row without one border column, a border row with no couplings)
+    /// are skipped by the factors, not mistaken for values.
+    #[test]
+    fn structural_zeros_match_dense_lu() {
+        for seed in 1..20 {
+            let (mut m, s) = sample(seed);
+            let n = 7;
+            // Block [1, 5]: row 5 depends on itself only.
+            m[(5, 1)] = 0.0;
+            m[(5, 0)] = 0.0;
+            m[(5, 3)] = 0.0;
+            // Block [2, 2] does not depend on border unknown 0.
+            m[(2, 0)] = 0.0;
+            // Border row 0 couples to no block.
+            for j in [1, 2, 4, 5, 6] {
+                m[(0, j)] = 0.0;
+            }
+            let flat: Vec<f64> = (0..n * n).map(|k| m[(k / n, k % n)]).collect();
+            let mut lu = BorderedLu::new(n, s);
+            lu.factor(&flat).unwrap();
+            let mut dense = RealLu::new(n);
+            dense.factor(&m).unwrap();
+            let b: Vec<f64> = (0..n).map(|i| 1.0 + i as f64 * 0.5).collect();
+            let (mut x1, mut x2) = (b.clone(), b.clone());
+            lu.solve_in_place(&mut x1);
+            dense.solve_in_place(&mut x2);
+            for i in 0..n {
+                assert!((x1[i] - x2[i]).abs() < 1e-12, "{x1:?} vs {x2:?}");
+            }
+        }
+    }
+
     /// With no border the matrix is block diagonal (a prescribed motion's).
     #[test]
     fn empty_border_is_block_diagonal() {
