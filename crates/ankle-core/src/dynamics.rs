@@ -113,8 +113,55 @@ pub fn body_state(body: &RigidBody, displacement: &nalgebra::IsometryMatrix3<f64
     }
 }
 
-/// The ankle complex as a two-joint chain at `pose` (ankle then subtalar).
+/// The ankle complex as a two-joint chain at `pose` (ankle then subtalar), with the general
+/// [`chain_dynamics`] worked out for N = 2 (the right-hand side's path; a test keeps the two
+/// equal). The talus turns about the fixed ankle axis only, so its bias is zero and its
+/// inertia about that axis is the neutral one: only the foot's inertia is rotated.
 pub fn ankle_dynamics(model: &Model, pose: &Pose, qdot: [f64; 2]) -> ChainDynamics<2> {
+    let (u0, o0) = (pose.ankle_axis, pose.ankle_origin);
+    let (u1, o1) = (pose.subtalar_axis, pose.subtalar_origin);
+    let (w0, w1) = (qdot[0], qdot[1]);
+    let g = &model.gravity;
+    let talus = &model.talus;
+    let r_talus = pose.talus.rotation * talus.center_of_mass + pose.talus.translation.vector;
+    let jt = u0.cross(&(r_talus - o0));
+    let foot = &model.foot;
+    let rot = pose.foot.rotation.matrix();
+    let r = rot * foot.center_of_mass + pose.foot.translation.vector;
+    let inertia = rot * foot.inertia * rot.transpose();
+    let (j0, j1) = (u0.cross(&(r - o0)), u1.cross(&(r - o1)));
+    let v = j0 * w0 + j1 * w1;
+    // Accelerations at q̈ = 0: the subtalar axis turns at w0 (u0 × u1), its origin moves at
+    // w0 u0 × (o1 − o0).
+    let u01 = u0.cross(&u1);
+    let origin_vel = u0.cross(&(o1 - o0)) * w0;
+    let a0 = u0.cross(&v) * w0 + ((u01 * w0).cross(&(r - o1)) + u1.cross(&(v - origin_vel))) * w1;
+    let (i0, i1) = (inertia * u0, inertia * u1);
+    let omega = u0 * w0 + u1 * w1;
+    let moment0 = inertia * (u01 * (w0 * w1)) + omega.cross(&(i0 * w0 + i1 * w1));
+    let m = foot.mass;
+    let m00 = talus.mass * jt.norm_squared()
+        + u0.dot(&(talus.inertia * u0))
+        + m * j0.dot(&j0)
+        + u0.dot(&i0);
+    let m01 = m * j0.dot(&j1) + u0.dot(&i1);
+    let m11 = m * j1.dot(&j1) + u1.dot(&i1);
+    ChainDynamics {
+        mass_matrix: SMatrix::<f64, 2, 2>::new(m00, m01, m01, m11),
+        bias: SVector::<f64, 2>::new(
+            m * j0.dot(&a0) + u0.dot(&moment0),
+            m * j1.dot(&a0) + u1.dot(&moment0),
+        ),
+        gravity_torque: SVector::<f64, 2>::new(
+            talus.mass * jt.dot(g) + m * j0.dot(g),
+            m * j1.dot(g),
+        ),
+    }
+}
+
+/// [`ankle_dynamics`] through the general N-joint [`chain_dynamics`] (the reference it is
+/// tested against).
+pub fn ankle_dynamics_general(model: &Model, pose: &Pose, qdot: [f64; 2]) -> ChainDynamics<2> {
     let joints = [
         JointState {
             axis: pose.ankle_axis,

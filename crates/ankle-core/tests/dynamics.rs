@@ -5,7 +5,7 @@
 
 mod common;
 
-use ankle_core::dynamics::{ankle_dynamics, potential_energy};
+use ankle_core::dynamics::{ankle_dynamics, ankle_dynamics_general, potential_energy};
 use ankle_core::kinematics::{log_so3, pose};
 use ankle_core::model::RigidBody;
 use ankle_core::Model;
@@ -47,6 +47,21 @@ fn mass_matrix_fd(m: &Model, q: [f64; 2]) -> Matrix2<f64> {
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn two_joint_dynamics_equals_general_chain((qa, qs) in joint_angles(), (wa, ws) in joint_rates()) {
+        let m = model();
+        let p = pose(m, qa, qs);
+        let (a, b) = (ankle_dynamics(m, &p, [wa, ws]), ankle_dynamics_general(m, &p, [wa, ws]));
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * (1.0 + y.abs());
+        for i in 0..2 {
+            prop_assert!(close(a.bias[i], b.bias[i]), "bias {i}: {} vs {}", a.bias[i], b.bias[i]);
+            prop_assert!(close(a.gravity_torque[i], b.gravity_torque[i]));
+            for j in 0..2 {
+                prop_assert!(close(a.mass_matrix[(i, j)], b.mass_matrix[(i, j)]), "M{i}{j}");
+            }
+        }
+    }
 
     #[test]
     fn mass_matrix_matches_kinetic_energy((qa, qs) in joint_angles()) {
