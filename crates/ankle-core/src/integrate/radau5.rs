@@ -61,9 +61,20 @@ const SAFE: f64 = 0.9;
 /// Bounds of 1/(hnew/h): hnew/h in [0.2, 8].
 const FACL: f64 = 5.0;
 const FACR: f64 = 0.125;
-/// Keep h (and the LU) when hnew/h falls in [QUOT1, QUOT2].
-const QUOT1: f64 = 1.0;
-const QUOT2: f64 = 1.2;
+/// Keep h (and the LU) when hnew/h falls in [1, this] (Hairer's QUOT1 = 1 and QUOT2).
+/// Hairer's default 1.2 is for systems whose LU is cheap; he suggests 2 when it is not. Ours
+/// (a real+complex pair) costs ~2 RHS and a new Jacobian ~6, and at rtol ≥ 1e-6 a window of 2
+/// takes one simulated second of case b (TA 0.5, rtol = atol = 1e-5) from 24.5M to 22.0M
+/// instructions (LUs 100 → 57, Jacobians 20 → 12, RHS 1103 → 1071; imported gait2392 −4.5 %)
+/// with global errors in the usual scatter (docs/status.md). Below 1e-6 it cost RHS, so there
+/// it is 1.2.
+fn lu_hold_window(rtol: f64) -> f64 {
+    if rtol < 1e-6 {
+        1.2
+    } else {
+        2.0
+    }
+}
 /// Consecutive non-finite stage values (each halving h) before giving up.
 const MAX_NONFINITE: usize = 10;
 const MAX_SINGULAR: usize = 5;
@@ -471,6 +482,7 @@ impl Integrator for Radau5 {
         let mut hold = h;
         let (mut first, mut reject, mut fresh, mut caljac) = (true, false, true, false);
         let thet = jacobian_reuse_threshold(o.rtol);
+        let hold_window = lu_hold_window(o.rtol);
         self.reuse_threshold = thet;
         let (mut faccon, mut theta) = (1.0, thet);
         let (mut hacc, mut erracc) = (h, 1e-2);
@@ -678,7 +690,7 @@ impl Integrator for Radau5 {
                 (h, last) = (hfit, true);
             } else {
                 last = false;
-                if theta <= thet && (QUOT1..=QUOT2).contains(&qt) {
+                if theta <= thet && (1.0..=hold_window).contains(&qt) {
                     next = Next::Step;
                 } else {
                     h = hnew;
