@@ -744,11 +744,19 @@ fn static_equilibrium_has_zero_fibre_velocity() {
 fn static_equilibrium_choices() {
     let c = MuscleCurves::default();
     let p = tibialis_anterior();
-    // a = 0 and the fibre short of its passive range: the tendon sits exactly at slack.
+    // a = 0 and the fibre short of its passive range: the fibre takes up the slack and
+    // SLACK_MARGIN more, so the tendon is just slack (off its kink) and nothing pulls.
     let l_mt = p.tendon_slack_length + 0.8 * p.optimal_fiber_length;
     let l_ce = static_equilibrium_fiber_length(&p, &c, l_mt, 0.0).unwrap();
     let s = evaluate(&p, &c, l_mt, l_ce, 0.0);
-    assert!(s.tendon_strain.abs() < 1e-12, "strain {}", s.tendon_strain);
+    let slack_by = -s.tendon_strain * p.tendon_slack_length;
+    let margin = ankle_core::force::muscle::SLACK_MARGIN * p.optimal_fiber_length;
+    assert!(
+        slack_by > 0.5 * margin && slack_by < 1.01 * margin,
+        "tendon slack by {slack_by} m, margin {margin} m"
+    );
+    assert_eq!(s.tendon_force, 0.0);
+    assert_eq!(s.fiber_velocity, 0.0);
     // MTU too short for a taut tendon even with the shortest fibre: held at l_min.
     let l_ce = static_equilibrium_fiber_length(&p, &c, 0.1, 1.0).unwrap();
     assert_eq!(l_ce, p.min_fiber_length());

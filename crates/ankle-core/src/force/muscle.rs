@@ -13,6 +13,10 @@ pub const MIN_COS_PENNATION: f64 = 0.1;
 /// Smallest fibre length as a fraction of the optimal fibre length (OpenSim's 1 %).
 pub const MIN_FIBER_LENGTH_FRACTION: f64 = 0.01;
 
+/// How far past the tendon's slack length (in optimal fibre lengths) a fibre with nothing to
+/// balance starts in [`static_equilibrium_fiber_length`].
+pub const SLACK_MARGIN: f64 = 1e-4;
+
 /// Number of scan intervals in [`static_equilibrium_fiber_length`] (resolution of root picking).
 const EQUILIBRIUM_SCAN_INTERVALS: usize = 256;
 
@@ -375,8 +379,10 @@ impl VelocityInverse {
 ///   this first crossing from "tendon pulls harder" to "fibre pulls harder" is a stable
 ///   equilibrium. Roots closer together than 1/256 of the search range may be missed.
 /// - a = 0 (or f_l = 0) with the fibre below its passive range once the tendon is slack:
-///   every longer fibre balances a slack tendon; the answer is l_slack (tendon exactly at
-///   slack length).
+///   every longer fibre balances a slack tendon; the answer is l_slack + [`SLACK_MARGIN`]·l_opt
+///   (tendon slack by that much: off the kink of the tendon curve at slack, where an implicit
+///   integrator's Newton iteration would start), or l_slack if the passive range begins
+///   within that margin.
 /// - the MTU so short that the tendon is slack even with the fibre at l_min, or the fibre
 ///   at l_min already out-pulling the tendon: l_min (the fibre is held there).
 pub fn static_equilibrium_fiber_length(
@@ -429,6 +435,18 @@ pub fn static_equilibrium_fiber_length(
         return Ok(l_min);
     }
     let l_slack = along_slack.hypot(h);
+    // A root with the tendon (nearly) at slack and nothing to balance: every fibre a little
+    // longer balances too; take one SLACK_MARGIN longer, so the state does not start on the
+    // tendon's slack kink (where an implicit integrator's simplified Newton iteration fails).
+    let margin = SLACK_MARGIN * p.optimal_fiber_length;
+    let off_slack_kink = |l: f64| {
+        let near_kink = l > l_slack - margin;
+        if near_kink && residual(l) == 0.0 && residual(l.max(l_slack) + margin) == 0.0 {
+            l.max(l_slack) + margin
+        } else {
+            l
+        }
+    };
     let (mut l0, mut r0) = (l_min, r_min);
     for i in 1..=EQUILIBRIUM_SCAN_INTERVALS {
         let l1 = if i == EQUILIBRIUM_SCAN_INTERVALS {
@@ -444,14 +462,14 @@ pub fn static_equilibrium_fiber_length(
             )));
         }
         if r1 <= 0.0 {
-            return Ok(bisect(&residual, l0, r0, l1, r1));
+            return Ok(off_slack_kink(bisect(&residual, l0, r0, l1, r1)));
         }
         (l0, r0) = (l1, r1);
     }
     // At l_slack the tendon force is zero up to round-off, so a positive residual there is
     // round-off of a tendon exactly at slack with no fibre force to balance.
     if r0 <= 1e-12 {
-        return Ok(l_slack);
+        return Ok(off_slack_kink(l_slack));
     }
     Err(fail(format!(
         "no sign change of tendon minus fibre force on [{l_min}, {l_slack}] m \
