@@ -63,11 +63,11 @@ const FACL: f64 = 5.0;
 const FACR: f64 = 0.125;
 /// Keep h (and the LU) when hnew/h falls in [1, this] (Hairer's QUOT1 = 1 and QUOT2).
 /// Hairer's default 1.2 is for systems whose LU is cheap; he suggests 2 when it is not. Ours
-/// (a real+complex pair) costs ~2 RHS and a new Jacobian ~6, and at rtol ≥ 1e-5 a window of 2
-/// takes one simulated second of case b (TA 0.5, rtol = atol = 1e-5) from 24.5M to 22.0M
-/// instructions (LUs 100 → 57, Jacobians 20 → 12, RHS 1103 → 1071; imported gait2392 −4.5 %)
-/// with global errors in the usual scatter (docs/status.md). At rtol 1e-6 to 1e-8 it took
-/// 2-6 % more RHS, so there it is 1.2.
+/// (a real+complex pair) costs ~2 RHS and a new Jacobian ~6. At rtol = atol = 1e-5 over ten
+/// runs of case b with TA excitations 0.3-0.7 (`examples/case_b_loop spread`) a window of 2
+/// halves the LUs (1017 → 579) and takes 12 % more steps: −1.7 % instructions on the default
+/// model, −5.3 % on imported gait2392. At rtol 1e-6 to 1e-8 it took 2-6 % more RHS, so
+/// there it is 1.2.
 fn lu_hold_window(rtol: f64) -> f64 {
     if rtol < 1e-5 {
         1.2
