@@ -451,3 +451,29 @@ fn knots_are_only_where_inputs_bend() {
     assert_eq!(k.len(), 2, "{k:?}");
     assert!((k[0] - 0.2).abs() < 1e-12 && (k[1] - 0.3).abs() < 1e-12);
 }
+
+/// An equilibrium start is smooth for the integrator: the unloaded slack muscles start off
+/// their tendon's slack kink, so Radau's Newton iteration never fails at rest and the joints
+/// stay still far below the tolerance (on the kink, round-off decided between 8 steps and
+/// 22 with 8 Newton failures and a joint-velocity drift of 1e-8 rad/s).
+#[test]
+fn equilibrium_start_is_smooth_for_the_implicit_solver() {
+    let m = model();
+    let inputs = Inputs::none(m.n_muscles());
+    let o = opts(
+        Method::Implicit,
+        1e-6,
+        1e-8,
+        InitialState::Equilibrium { q: None },
+    );
+    let r = simulate(m, &inputs, &times(0.5, 10), &o).unwrap();
+    assert_eq!(r.stats.newton_failures, 0, "{:?}", r.stats);
+    for name in ["qa_dot", "qs_dot"] {
+        let worst = r
+            .column(name)
+            .unwrap()
+            .iter()
+            .fold(0.0f64, |a, v| a.max(v.abs()));
+        assert!(worst < 1e-11, "{name} drifts to {worst:e}");
+    }
+}
