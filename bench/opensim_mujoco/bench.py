@@ -17,8 +17,9 @@ Excitations by a PrescribedController; case c by prescribed coordinate functions
 linear in time, subtalar constant 0). MuJoCo: the reduced MyoLeg ankle (mujoco/, Apache-2.0) at
 its default timestep with ``mujoco.rollout``; case c by setting qpos/qvel each step (Python loop).
 
-Timings: wall seconds per simulated second, median of RUNS runs after one warm-up, integration
-only (models built and initial states computed outside the timed region).
+Timings: wall seconds per simulated second, median of RUNS runs after one warm-up in each of
+ROUNDS rounds (ours, OpenSim, MuJoCo in turn, pooled), integration only (models built and
+initial states computed outside the timed region).
 Writes ../results/opensim_mujoco.json and ../results/opensim_mujoco.md (the table).
 """
 from __future__ import annotations
@@ -41,6 +42,10 @@ OSIM = REPO / "data" / "sources" / "gait2392_thelen2003muscle.osim"
 MJCF = HERE / "mujoco" / "myoankle_r.xml"
 RESULTS = REPO / "bench" / "results"
 RUNS = int(os.environ.get("BENCH_RUNS", "5"))
+# The three programs are timed in turn, ROUNDS times, and each cell's timings are pooled: a slow
+# phase of the shared machine (its speed moves by up to 1.5x within minutes) then hits all
+# three instead of whichever was running.
+ROUNDS = int(os.environ.get("BENCH_ROUNDS", "3"))
 ACCURACIES = [1e-3, 1e-5, 1e-8]
 BATCH_N = int(os.environ.get("BENCH_BATCH_N", "10000"))
 U_REST = 0.01
@@ -356,7 +361,7 @@ def opensim_cases():
 
 # ---------------------------------------------------------------------------------------------
 # MuJoCo
-def mujoco_cases():
+def mujoco_cases(batch=True):
     import mujoco
     from mujoco import rollout
 
@@ -410,6 +415,8 @@ def mujoco_cases():
         out["runs"][key] = rec
         print(f"mujoco {key}: {med / T * 1e3:9.3f} ms per simulated s ({rec['via']})", flush=True)
 
+    if not batch:
+        return out
     # Batch: BATCH_N one-second passive releases.
     nstep = int(round(1.0 / dt))
     rng = np.random.default_rng(0)
@@ -487,7 +494,8 @@ def table_md(info, rows, ours_b, mj):
     f = lambda v, fmt: ("–" if v is None else format(v, fmt))
     lines = [
         f"Run {info['date']} on {info['nproc']} × {info['cpu']} (Python {info['python']}); "
-        f"median of {RUNS} runs after a warm-up; ms of wall time per simulated second.",
+        f"median of {RUNS} runs after a warm-up in each of {ROUNDS} rounds (the three programs in "
+        f"turn); ms of wall time per simulated second.",
         "",
         "| case | acc | ours method | ours ms/s | steps | RHS | OpenSim ms/s | OS steps | OS realiz. | × OpenSim | final Δθ (°) | max |Δθ| (°) | MuJoCo ms/s | × MuJoCo |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
@@ -513,19 +521,52 @@ def table_md(info, rows, ours_b, mj):
     return "\n".join(lines) + "\n"
 
 
+def pool_rounds(rounds):
+    """The first round's records with every round's timings pooled (medians over all)."""
+    rounds = [r for r in rounds if r]
+    if not rounds:
+        return None
+    first = rounds[0]
+    for key, rec in first.get("runs", {}).items():
+        if "wall_s_all" not in rec:
+            continue
+        per_sim = rec["wall_per_sim_s"] / rec["wall_s"]
+        for other in rounds[1:]:
+            o = other.get("runs", {}).get(key, {})
+            rec["wall_s_all"] = rec["wall_s_all"] + o.get("wall_s_all", [])
+        rec["wall_s"] = statistics.median(rec["wall_s_all"])
+        rec["wall_per_sim_s"] = rec["wall_s"] * per_sim
+        rec["rounds"] = len(rounds)
+    return first
+
+
 def main():
     info = machine()
     print(json.dumps(info), flush=True)
-    result = {"machine": info, "runs_per_timing": RUNS, "cases": CASES}
-    for name, fn in (("ours", ours_cases), ("opensim", opensim_cases), ("mujoco", mujoco_cases), ("ours_batch", ours_batch)):
-        try:
-            result[name] = fn()
-        except Exception as e:  # keep going: report what fails
-            import traceback
+    result = {"machine": info, "runs_per_timing": RUNS, "rounds": ROUNDS, "cases": CASES}
+    rounds = {"ours": [], "opensim": [], "mujoco": []}
+    for r in range(ROUNDS):
+        print(f"== round {r + 1} of {ROUNDS}", flush=True)
+        programs = (("ours", ours_cases), ("opensim", opensim_cases),
+                    ("mujoco", lambda: mujoco_cases(batch=(r == 0))))
+        for name, fn in programs:
+            try:
+                rounds[name].append(fn())
+            except Exception as e:  # keep going: report what fails
+                import traceback
 
-            traceback.print_exc()
-            result[name] = None
-            result[f"{name}_error"] = repr(e)
+                traceback.print_exc()
+                result[f"{name}_error"] = repr(e)
+    for name, rs in rounds.items():
+        result[name] = pool_rounds(rs)
+    try:
+        result["ours_batch"] = ours_batch()
+    except Exception as e:
+        import traceback
+
+        traceback.print_exc()
+        result["ours_batch"] = None
+        result["ours_batch_error"] = repr(e)
     rows = compare(result["ours"], result["opensim"], result["mujoco"]) if result["ours"] else []
     result["comparison"] = rows
     RESULTS.mkdir(parents=True, exist_ok=True)
