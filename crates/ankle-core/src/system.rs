@@ -371,7 +371,7 @@ impl AnkleSystem<'_> {
         let model = self.model;
         let lay = self.layout;
         let n = lay.dim();
-        jac.fill(0.0);
+        jac.as_mut_slice().fill(0.0);
         self.evaluate(t, y, None);
         let e = &self.eval;
         let minv = e.mass_matrix.try_inverse().unwrap_or_else(Matrix2::zeros);

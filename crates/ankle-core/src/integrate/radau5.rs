@@ -194,7 +194,8 @@ impl Radau5 {
     fn jacobian<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, x: f64, st: &mut Stats) -> bool {
         st.jacobian_evals += 1;
         if sys.jacobian(x, &self.y, &self.y0, &mut self.jac) {
-            return self.jac.iter().all(|v| v.is_finite());
+            // v·0 is 0 for a finite v and NaN otherwise: one vectorisable pass.
+            return self.jac.as_slice().iter().fold(0.0, |a, v| a + v * 0.0) == 0.0;
         }
         for j in 0..self.n {
             let ysafe = self.y[j];
