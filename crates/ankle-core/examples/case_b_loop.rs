@@ -4,57 +4,26 @@
 //! (`osim`: the imported gait2392 ankle of the OpenSim benchmark, others at 0.01; else the
 //! default model; `spread`: TA excitations 0.3 to 0.7 instead of ten times 0.5, since an
 //! adaptive step count moves by ~10 % with any small change of the problem).
-use ankle_core::inputs::Inputs;
-use ankle_core::integrate::{Method, Options};
-use ankle_core::simulate::{simulate, InitialState, SimulationOptions};
-use ankle_core::Model;
+mod common;
+
+use ankle_core::integrate::{Method, Stats};
+use ankle_core::simulate::{simulate, InitialState};
+use common::*;
+
 fn main() {
-    let osim = std::env::args().any(|a| a == "osim");
     let spread = std::env::args().any(|a| a == "spread");
-    let m = if osim {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../data/sources/gait2392_thelen2003muscle.osim"
-        );
-        Model::from_osim(std::path::Path::new(path), 0.0).unwrap()
-    } else {
-        Model::default_model()
-    };
-    let rest = vec![if osim { 0.01 } else { 0.0 }; m.n_muscles()];
-    let x0 = simulate(
-        &m,
-        &Inputs::constant(&rest, [0.0; 3]),
-        &[0.0],
-        &SimulationOptions {
-            initial: InitialState::Equilibrium {
-                q: Some([0.0, 0.0]),
-            },
-            ..Default::default()
-        },
-    )
-    .unwrap()
-    .final_state;
-    let t: Vec<f64> = (0..=10).map(|k| k as f64 * 0.1).collect();
-    let o = SimulationOptions {
-        method: Method::Implicit,
-        integrator: Options {
-            rtol: 1e-5,
-            atol: 1e-5,
-            ..Default::default()
-        },
-        initial: InitialState::Given(x0),
-    };
-    let mut stats = ankle_core::integrate::Stats::default();
+    let (m, rest) = benchmark_model(std::env::args().any(|a| a == "osim"));
+    let t = one_second();
+    let mut stats = Stats::default();
     for k in 0..10 {
-        let mut u = rest.clone();
-        u[m.muscle_index("tib_ant").unwrap()] = if spread {
+        let ta = if spread {
             0.3 + 0.4 * k as f64 / 9.0
         } else {
             0.5
         };
-        stats += simulate(&m, &Inputs::constant(&u, [0.0; 3]), &t, &o)
-            .unwrap()
-            .stats;
+        let (x0, inputs) = case_b(&m, rest, ta);
+        let o = options(Method::Implicit, 1e-5, 1e-5, InitialState::Given(x0));
+        stats += simulate(&m, &inputs, &t, &o).unwrap().stats;
     }
     println!("totals of ten runs: {stats:?}");
 }
