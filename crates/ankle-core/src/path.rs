@@ -94,33 +94,83 @@ enum Span {
     TalusFoot,
 }
 
-/// One joint-crossing segment of one element, proximal end first.
+/// Segments per chunk: the kernels work on fixed-width lanes, which the compiler maps onto
+/// vector registers (sqrt and division included).
+const LANES: usize = 4;
+type Lane = [f64; LANES];
+
+/// `LANES` segments of one span: neutral-pose coordinates of the proximal and distal ends.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Crossing {
-    span: Span,
-    proximal: Vector3<f64>,
-    distal: Vector3<f64>,
+struct Chunk {
+    proximal: [Lane; 3],
+    distal: [Lane; 3],
 }
 
-/// Every element's joint-crossing segments in one flat table, for the right-hand side.
+/// The joint-crossing segments of one span in chunks; unused lanes of the last chunk hold a
+/// unit segment whose results nobody reads.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct SpanGroup {
+    chunks: Vec<Chunk>,
+    len: usize,
+}
+
+impl SpanGroup {
+    fn push(&mut self, proximal: &Vector3<f64>, distal: &Vector3<f64>) {
+        let lane = self.len % LANES;
+        if lane == 0 {
+            self.chunks.push(Chunk {
+                proximal: [[0.0; LANES]; 3],
+                distal: [[1.0; LANES], [0.0; LANES], [0.0; LANES]],
+            });
+        }
+        let c = self.chunks.last_mut().expect("pushed above");
+        for k in 0..3 {
+            c.proximal[k][lane] = proximal[k];
+            c.distal[k][lane] = distal[k];
+        }
+        self.len += 1;
+    }
+    fn len(&self) -> usize {
+        self.len
+    }
+}
+
+/// Per-segment results of one chunk.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct ChunkResults {
+    length: Lane,
+    dl_dqa: Lane,
+    dl_dqs: Lane,
+    moment: [Lane; 3],
+}
+
+/// Every element's joint-crossing segments in one table, for the right-hand side.
 ///
 /// Gives the same [`PathKinematics`] as [`evaluate`] with less work per segment: with `d` the
 /// unit pull on a distal point `p` and `w_j = ω̂_j × (r − c_j)` (r the reference point),
-/// `d·(ω̂_j × (p − c_j)) = ω̂_j·((p − r) × d) + d·w_j`, so one cross product per point gives
-/// both the moment and ∂l/∂q = −(ω̂_j·Σ(p − r) × d + w_j·Σd) over the points distal to j.
+/// `d·(ω̂_j × (p − c_j)) = ω̂_j·((p − r) × d) + d·w_j`, so one cross product per segment gives
+/// both the moment and ∂l/∂q. A talus-foot segment moves rigidly with qa, so it adds nothing
+/// to ∂l/∂qa nor to the moment on talus + foot (its pulls on the two cancel).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PathTable {
-    crossings: Vec<Crossing>,
-    /// Per element: its crossings `[start, end)` and its constant same-body length.
+    groups: [SpanGroup; 3],
+    /// Results of every chunk, group after group.
+    results: Vec<ChunkResults>,
+    /// Per element: its crossings' (chunk, lane) `members[start..end]` in the results and its
+    /// constant same-body length.
     elements: Vec<(usize, usize, f64)>,
+    members: Vec<(usize, usize)>,
 }
 
 impl PathTable {
     /// The table of `paths`, in order (one element per path).
     pub fn new<'a>(paths: impl IntoIterator<Item = &'a Path>) -> Self {
-        let (mut crossings, mut elements) = (Vec::new(), Vec::new());
-        for path in paths {
-            let start = crossings.len();
+        let mut groups: [SpanGroup; 3] = Default::default();
+        // (element, span, position in its group) of every crossing.
+        let mut placed = Vec::new();
+        let mut fixed = Vec::new();
+        for (element, path) in paths.into_iter().enumerate() {
+            fixed.push(path.fixed_length);
             for (a, b) in &path.crossings {
                 let (p, d) = if a.frame <= b.frame { (a, b) } else { (b, a) };
                 let span = match (p.frame, d.frame) {
@@ -129,17 +179,29 @@ impl PathTable {
                     (Frame::Talus, Frame::Foot) => Span::TalusFoot,
                     _ => unreachable!("a crossing joins two different bodies"),
                 };
-                crossings.push(Crossing {
-                    span,
-                    proximal: p.position,
-                    distal: d.position,
-                });
+                let g = &mut groups[span as usize];
+                placed.push((element, span as usize, g.len()));
+                g.push(&p.position, &d.position);
             }
-            elements.push((start, crossings.len(), path.fixed_length));
+        }
+        let chunks = groups.each_ref().map(|g| g.chunks.len());
+        let offsets = [0, chunks[0], chunks[0] + chunks[1]];
+        let (mut elements, mut members) = (Vec::new(), Vec::new());
+        for (element, &length) in fixed.iter().enumerate() {
+            let start = members.len();
+            members.extend(
+                placed
+                    .iter()
+                    .filter(|c| c.0 == element)
+                    .map(|&(_, g, i)| (offsets[g] + i / LANES, i % LANES)),
+            );
+            elements.push((start, members.len(), length));
         }
         Self {
-            crossings,
+            groups,
+            results: vec![ChunkResults::default(); chunks.iter().sum()],
             elements,
+            members,
         }
     }
 
@@ -152,62 +214,193 @@ impl PathTable {
     }
 
     /// Kinematics of every element at `pose` about `reference_point`, into `out` (one per
-    /// element, in table order).
+    /// element, in table order). Runs the AVX2 build of the same code where the CPU has it
+    /// (no fused multiply-add, so the results are bit for bit the same).
     pub fn evaluate(
-        &self,
+        &mut self,
+        pose: &Pose,
+        reference_point: &Vector3<f64>,
+        out: &mut [PathKinematics],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            unsafe { self.evaluate_avx2(pose, reference_point, out) };
+            return;
+        }
+        self.evaluate_portable(pose, reference_point, out);
+    }
+
+    /// [`Self::evaluate`] compiled for AVX2: four segments per instruction.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn evaluate_avx2(
+        &mut self,
+        pose: &Pose,
+        reference_point: &Vector3<f64>,
+        out: &mut [PathKinematics],
+    ) {
+        self.evaluate_portable(pose, reference_point, out);
+    }
+
+    #[inline(always)]
+    fn evaluate_portable(
+        &mut self,
         pose: &Pose,
         reference_point: &Vector3<f64>,
         out: &mut [PathKinematics],
     ) {
         let r = *reference_point;
-        let (ra, ta) = (pose.talus.rotation.matrix(), pose.talus.translation.vector);
-        let (rf, tf) = (pose.foot.rotation.matrix(), pose.foot.translation.vector);
         let (ua, us) = (pose.ankle_axis, pose.subtalar_axis);
-        let wa = ua.cross(&(r - pose.ankle_origin));
-        let ws = us.cross(&(r - pose.subtalar_origin));
-        for (&(start, end, fixed), o) in self.elements.iter().zip(out.iter_mut()) {
-            let mut length = fixed;
-            // Σ (p − r) × d and Σ d over talus points and over foot points.
-            let (mut m_talus, mut d_talus) = (Vector3::zeros(), Vector3::zeros());
-            let (mut m_foot, mut d_foot) = (Vector3::zeros(), Vector3::zeros());
-            for c in &self.crossings[start..end] {
-                let (pa, pb) = match c.span {
-                    Span::TibiaTalus => (c.proximal, ra * c.distal + ta),
-                    Span::TibiaFoot => (c.proximal, rf * c.distal + tf),
-                    Span::TalusFoot => (ra * c.proximal + ta, rf * c.distal + tf),
+        let axes = Axes {
+            r,
+            ua,
+            us,
+            wa: ua.cross(&(r - pose.ankle_origin)),
+            ws: us.cross(&(r - pose.subtalar_origin)),
+        };
+        let talus = Rigid::of(&pose.talus);
+        let foot = Rigid::of(&pose.foot);
+        let mut results = self.results.iter_mut();
+        for (span, g) in [Span::TibiaTalus, Span::TibiaFoot, Span::TalusFoot]
+            .into_iter()
+            .zip(&self.groups)
+        {
+            for (c, out) in g.chunks.iter().zip(results.by_ref()) {
+                *out = match span {
+                    Span::TibiaTalus => span_kernel::<false, true, false>(c, &talus, &talus, &axes),
+                    Span::TibiaFoot => span_kernel::<false, true, true>(c, &foot, &foot, &axes),
+                    Span::TalusFoot => span_kernel::<true, false, true>(c, &talus, &foot, &axes),
                 };
-                let seg = pb - pa;
-                let len = seg.norm();
-                let e = seg * len.recip();
-                length += len;
-                // The tension pulls the distal end back along −e.
-                let mb = (pb - r).cross(&e);
-                match c.span {
-                    Span::TibiaTalus => {
-                        m_talus -= mb;
-                        d_talus -= e;
-                    }
-                    Span::TibiaFoot => {
-                        m_foot -= mb;
-                        d_foot -= e;
-                    }
-                    Span::TalusFoot => {
-                        m_foot -= mb;
-                        d_foot -= e;
-                        m_talus += (pa - r).cross(&e);
-                        d_talus += e;
-                    }
-                }
             }
-            let (m_all, d_all) = (m_talus + m_foot, d_talus + d_foot);
-            *o = PathKinematics {
-                length,
-                dl_dq: [
-                    -(ua.dot(&m_all) + wa.dot(&d_all)),
-                    -(us.dot(&m_foot) + ws.dot(&d_foot)),
-                ],
-                moment_per_newton: m_all,
+        }
+        let res = &self.results;
+        for (&(start, end, fixed), o) in self.elements.iter().zip(out.iter_mut()) {
+            let mut k = PathKinematics {
+                length: fixed,
+                ..PathKinematics::default()
             };
+            for &(c, l) in &self.members[start..end] {
+                let r = &res[c];
+                k.length += r.length[l];
+                k.dl_dq[0] += r.dl_dqa[l];
+                k.dl_dq[1] += r.dl_dqs[l];
+                k.moment_per_newton += Vector3::new(r.moment[0][l], r.moment[1][l], r.moment[2][l]);
+            }
+            *o = k;
+        }
+    }
+}
+
+/// A body's pose as plain numbers (row-major rotation, translation) for the kernels.
+struct Rigid {
+    rotation: [[f64; 3]; 3],
+    translation: [f64; 3],
+}
+
+impl Rigid {
+    fn of(iso: &nalgebra::IsometryMatrix3<f64>) -> Self {
+        let m = iso.rotation.matrix();
+        let t = iso.translation.vector;
+        Self {
+            rotation: [0, 1, 2].map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]]),
+            translation: [t.x, t.y, t.z],
+        }
+    }
+    /// The chunk's points (x, y, z lanes) moved by this pose.
+    #[inline(always)]
+    fn apply(&self, p: &[Lane; 3]) -> [Lane; 3] {
+        let (m, t) = (&self.rotation, &self.translation);
+        let mut out = [[0.0; LANES]; 3];
+        for (k, o) in out.iter_mut().enumerate() {
+            for l in 0..LANES {
+                o[l] = m[k][0] * p[0][l] + m[k][1] * p[1][l] + m[k][2] * p[2][l] + t[k];
+            }
+        }
+        out
+    }
+}
+
+/// Reference point, joint axes and `w_j = ω̂_j × (r − c_j)` at the current pose.
+struct Axes {
+    r: Vector3<f64>,
+    ua: Vector3<f64>,
+    us: Vector3<f64>,
+    wa: Vector3<f64>,
+    ws: Vector3<f64>,
+}
+
+/// One chunk of a span's segments: `MOVING_PROXIMAL` (the proximal end is on the talus, else
+/// the tibia), `ANKLE`/`SUBTALAR` (the segment's length depends on qa/qs). Branch-free.
+#[inline(always)]
+fn span_kernel<const MOVING_PROXIMAL: bool, const ANKLE: bool, const SUBTALAR: bool>(
+    c: &Chunk,
+    proximal_body: &Rigid,
+    distal_body: &Rigid,
+    ax: &Axes,
+) -> ChunkResults {
+    let pa = if MOVING_PROXIMAL {
+        proximal_body.apply(&c.proximal)
+    } else {
+        c.proximal
+    };
+    let pb = distal_body.apply(&c.distal);
+    let mut o = ChunkResults::default();
+    let (r, ua, us, wa, ws) = (ax.r, ax.ua, ax.us, ax.wa, ax.ws);
+    // A talus-foot segment's pulls on talus and foot cancel.
+    let sign = if MOVING_PROXIMAL { 0.0 } else { -1.0 };
+    for i in 0..LANES {
+        let s = [0, 1, 2].map(|k| pb[k][i] - pa[k][i]);
+        let len = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+        let inv = 1.0 / len;
+        let e = s.map(|v| v * inv);
+        // The tension pulls the distal end back along −e: its moment about r is −(pb − r) × e.
+        let b = [pb[0][i] - r.x, pb[1][i] - r.y, pb[2][i] - r.z];
+        let mb = [
+            b[1] * e[2] - b[2] * e[1],
+            b[2] * e[0] - b[0] * e[2],
+            b[0] * e[1] - b[1] * e[0],
+        ];
+        let along = |u: &Vector3<f64>, w: &Vector3<f64>| {
+            u.x * mb[0] + u.y * mb[1] + u.z * mb[2] + w.x * e[0] + w.y * e[1] + w.z * e[2]
+        };
+        o.length[i] = len;
+        o.dl_dqa[i] = if ANKLE { along(&ua, &wa) } else { 0.0 };
+        o.dl_dqs[i] = if SUBTALAR { along(&us, &ws) } else { 0.0 };
+        for (m, v) in o.moment.iter_mut().zip(mb) {
+            m[i] = sign * v;
+        }
+    }
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::pose;
+    use crate::Model;
+
+    /// The AVX2 build runs the same operations without fused multiply-add: bit for bit equal.
+    #[test]
+    fn dispatched_and_portable_builds_agree_bit_for_bit() {
+        let m = Model::default_model();
+        let paths = m
+            .ligaments
+            .iter()
+            .map(|l| &l.path)
+            .chain(m.muscles.iter().map(|x| &x.path));
+        let mut table = PathTable::new(paths);
+        let mut a = vec![PathKinematics::default(); table.len()];
+        let mut b = a.clone();
+        for k in 0..50 {
+            let (qa, qs) = (-0.8 + 0.033 * k as f64, 0.4 - 0.017 * k as f64);
+            let ps = pose(&m, qa, qs);
+            table.evaluate(&ps, &m.reference_point, &mut a);
+            table.evaluate_portable(&ps, &m.reference_point, &mut b);
+            assert_eq!(a, b);
         }
     }
 }

@@ -44,7 +44,7 @@ proptest! {
         let reversed: Vec<Path> = forward.iter()
             .map(|p| Path::new(p.points.iter().rev().copied().collect())).collect();
         for paths in [&forward, &reversed] {
-            let table = PathTable::new(paths.iter());
+            let mut table = PathTable::new(paths.iter());
             let mut out = vec![PathKinematics::default(); table.len()];
             table.evaluate(&ps, &reference, &mut out);
             for (path, got) in paths.iter().zip(&out) {

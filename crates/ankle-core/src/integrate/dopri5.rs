@@ -239,15 +239,13 @@ impl Integrator for Dopri5 {
             }
 
             let mut err = 0.0;
+            let (k1, k3, k4) = (&self.k1[..n], &self.k3[..n], &self.k4[..n]);
+            let (k5, k6, k7) = (&self.k5[..n], &self.k6[..n], &self.k7[..n]);
+            let (y, ynew) = (&self.y[..n], &self.ynew[..n]);
             for i in 0..n {
                 let e = h
-                    * (E1 * self.k1[i]
-                        + E3 * self.k3[i]
-                        + E4 * self.k4[i]
-                        + E5 * self.k5[i]
-                        + E6 * self.k6[i]
-                        + E7 * self.k7[i]);
-                let sk = o.atol + o.rtol * self.y[i].abs().max(self.ynew[i].abs());
+                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+                let sk = o.atol + o.rtol * y[i].abs().max(ynew[i].abs());
                 err += (e / sk).powi(2);
             }
             let err = (err / n.max(1) as f64).sqrt();
@@ -331,15 +329,16 @@ impl Dopri5 {
         st: &mut Stats,
     ) -> bool {
         let n = self.n;
-        let (y, ys) = (&self.y, &mut self.ys);
+        // Slices of one length: no bounds checks, and the loops vectorise.
+        let (y, ys) = (&self.y[..n], &mut self.ys[..n]);
         let (k1, k2, k3, k4, k5, k6, k7) = (
-            &self.k1,
-            &mut self.k2,
-            &mut self.k3,
-            &mut self.k4,
-            &mut self.k5,
-            &mut self.k6,
-            &mut self.k7,
+            &self.k1[..n],
+            &mut self.k2[..n],
+            &mut self.k3[..n],
+            &mut self.k4[..n],
+            &mut self.k5[..n],
+            &mut self.k6[..n],
+            &mut self.k7[..n],
         );
         for i in 0..n {
             ys[i] = y[i] + h * A21 * k1[i];
@@ -382,7 +381,7 @@ impl Dopri5 {
         if !all_finite(k6) {
             return false;
         }
-        let yn = &mut self.ynew;
+        let yn = &mut self.ynew[..n];
         for i in 0..n {
             yn[i] =
                 y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
@@ -398,21 +397,22 @@ impl Dopri5 {
     /// Shampine's continuous extension coefficients for the step just computed.
     fn store_dense(&mut self, h: f64) {
         let n = self.n;
-        let r = &mut self.rc;
+        let (r0, rest) = self.rc[..5 * n].split_at_mut(n);
+        let (r1, rest) = rest.split_at_mut(n);
+        let (r2, rest) = rest.split_at_mut(n);
+        let (r3, r4) = rest.split_at_mut(n);
+        let (k1, k3, k4) = (&self.k1[..n], &self.k3[..n], &self.k4[..n]);
+        let (k5, k6, k7) = (&self.k5[..n], &self.k6[..n], &self.k7[..n]);
+        let (y, ynew) = (&self.y[..n], &self.ynew[..n]);
         for i in 0..n {
-            let ydiff = self.ynew[i] - self.y[i];
-            let bspl = h * self.k1[i] - ydiff;
-            r[i] = self.y[i];
-            r[n + i] = ydiff;
-            r[2 * n + i] = bspl;
-            r[3 * n + i] = ydiff - h * self.k7[i] - bspl;
-            r[4 * n + i] = h
-                * (D1 * self.k1[i]
-                    + D3 * self.k3[i]
-                    + D4 * self.k4[i]
-                    + D5 * self.k5[i]
-                    + D6 * self.k6[i]
-                    + D7 * self.k7[i]);
+            let ydiff = ynew[i] - y[i];
+            let bspl = h * k1[i] - ydiff;
+            r0[i] = y[i];
+            r1[i] = ydiff;
+            r2[i] = bspl;
+            r3[i] = ydiff - h * k7[i] - bspl;
+            r4[i] =
+                h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
         }
     }
 }

@@ -239,17 +239,19 @@ impl Radau5 {
         let c3q = h / hold;
         let c1q = C1 * c3q;
         let c2q = C2 * c3q;
-        for i in 0..self.n {
-            let (ak1, ak2, ak3) = (self.cont1[i], self.cont2[i], self.cont3[i]);
-            let z1 = c1q * (ak1 + (c1q - C2M1) * (ak2 + (c1q - C1M1) * ak3));
-            let z2 = c2q * (ak1 + (c2q - C2M1) * (ak2 + (c2q - C1M1) * ak3));
-            let z3 = c3q * (ak1 + (c3q - C2M1) * (ak2 + (c3q - C1M1) * ak3));
-            self.z1[i] = z1;
-            self.z2[i] = z2;
-            self.z3[i] = z3;
-            self.f1[i] = TI11 * z1 + TI12 * z2 + TI13 * z3;
-            self.f2[i] = TI21 * z1 + TI22 * z2 + TI23 * z3;
-            self.f3[i] = TI31 * z1 + TI32 * z2 + TI33 * z3;
+        let n = self.n;
+        let (k1, k2, k3) = (&self.cont1[..n], &self.cont2[..n], &self.cont3[..n]);
+        let (z1, z2, z3) = (&mut self.z1[..n], &mut self.z2[..n], &mut self.z3[..n]);
+        let (f1, f2, f3) = (&mut self.f1[..n], &mut self.f2[..n], &mut self.f3[..n]);
+        for i in 0..n {
+            let (ak1, ak2, ak3) = (k1[i], k2[i], k3[i]);
+            let a = c1q * (ak1 + (c1q - C2M1) * (ak2 + (c1q - C1M1) * ak3));
+            let b = c2q * (ak1 + (c2q - C2M1) * (ak2 + (c2q - C1M1) * ak3));
+            let c = c3q * (ak1 + (c3q - C2M1) * (ak2 + (c3q - C1M1) * ak3));
+            (z1[i], z2[i], z3[i]) = (a, b, c);
+            f1[i] = TI11 * a + TI12 * b + TI13 * c;
+            f2[i] = TI21 * a + TI22 * b + TI23 * c;
+            f3[i] = TI31 * a + TI32 * b + TI33 * c;
         }
     }
 
@@ -303,28 +305,33 @@ impl Radau5 {
             if !self.eval_stages(sys, times, st) {
                 return Newton::NonFinite;
             }
-            for i in 0..n {
-                let (a1, a2, a3) = (self.z1[i], self.z2[i], self.z3[i]);
-                let s2 = -self.f2[i];
-                let s3 = -self.f3[i];
-                self.z1[i] = TI11 * a1 + TI12 * a2 + TI13 * a3 - self.f1[i] * fac1;
-                let z2 = TI21 * a1 + TI22 * a2 + TI23 * a3 + s2 * alphn - s3 * betan;
-                let z3 = TI31 * a1 + TI32 * a2 + TI33 * a3 + s3 * alphn + s2 * betan;
-                self.cz[i] = Complex::new(z2, z3);
+            {
+                // Slices of one length: no bounds checks, and the loop vectorises.
+                let (z1, z2, z3) = (&mut self.z1[..n], &self.z2[..n], &self.z3[..n]);
+                let (f1, f2, f3) = (&self.f1[..n], &self.f2[..n], &self.f3[..n]);
+                let cz = &mut self.cz[..n];
+                for i in 0..n {
+                    let (a1, a2, a3) = (z1[i], z2[i], z3[i]);
+                    let (s2, s3) = (-f2[i], -f3[i]);
+                    z1[i] = TI11 * a1 + TI12 * a2 + TI13 * a3 - f1[i] * fac1;
+                    let re = TI21 * a1 + TI22 * a2 + TI23 * a3 + s2 * alphn - s3 * betan;
+                    let im = TI31 * a1 + TI32 * a2 + TI33 * a3 + s3 * alphn + s2 * betan;
+                    cz[i] = Complex::new(re, im);
+                }
             }
             self.e1.solve_in_place(&mut self.z1);
             self.e2.solve_in_place(&mut self.cz);
-            for i in 0..n {
-                self.z2[i] = self.cz[i].re;
-                self.z3[i] = self.cz[i].im;
-            }
             st.newton_iterations += 1;
             *newt += 1;
             let mut dyno = 0.0;
-            for i in 0..n {
-                let s = self.scal[i];
-                dyno +=
-                    (self.z1[i] / s).powi(2) + (self.z2[i] / s).powi(2) + (self.z3[i] / s).powi(2);
+            {
+                let (z1, z2, z3) = (&self.z1[..n], &mut self.z2[..n], &mut self.z3[..n]);
+                let (cz, scal) = (&self.cz[..n], &self.scal[..n]);
+                for i in 0..n {
+                    (z2[i], z3[i]) = (cz[i].re, cz[i].im);
+                    let s = scal[i].recip();
+                    dyno += (z1[i] * s).powi(2) + (z2[i] * s).powi(2) + (z3[i] * s).powi(2);
+                }
             }
             let dyno = (dyno / (3 * n.max(1)) as f64).sqrt();
             if !dyno.is_finite() {
@@ -351,16 +358,16 @@ impl Radau5 {
                 }
             }
             dynold = dyno.max(f64::EPSILON);
-            for i in 0..n {
-                let f1 = self.f1[i] + self.z1[i];
-                let f2 = self.f2[i] + self.z2[i];
-                let f3 = self.f3[i] + self.z3[i];
-                self.f1[i] = f1;
-                self.f2[i] = f2;
-                self.f3[i] = f3;
-                self.z1[i] = T11 * f1 + T12 * f2 + T13 * f3;
-                self.z2[i] = T21 * f1 + T22 * f2 + T23 * f3;
-                self.z3[i] = T31 * f1 + f2;
+            {
+                let (z1, z2, z3) = (&mut self.z1[..n], &mut self.z2[..n], &mut self.z3[..n]);
+                let (f1, f2, f3) = (&mut self.f1[..n], &mut self.f2[..n], &mut self.f3[..n]);
+                for i in 0..n {
+                    let (g1, g2, g3) = (f1[i] + z1[i], f2[i] + z2[i], f3[i] + z3[i]);
+                    (f1[i], f2[i], f3[i]) = (g1, g2, g3);
+                    z1[i] = T11 * g1 + T12 * g2 + T13 * g3;
+                    z2[i] = T21 * g1 + T22 * g2 + T23 * g3;
+                    z3[i] = T31 * g1 + g2;
+                }
             }
             if *faccon * dyno <= fnewt {
                 return Newton::Converged;
@@ -379,9 +386,13 @@ impl Radau5 {
     ) -> f64 {
         let n = self.n;
         let (hee1, hee2, hee3) = (DD1 / h, DD2 / h, DD3 / h);
-        for i in 0..n {
-            self.f2[i] = hee1 * self.z1[i] + hee2 * self.z2[i] + hee3 * self.z3[i];
-            self.tmp[i] = self.f2[i] + self.y0[i];
+        {
+            let (z1, z2, z3) = (&self.z1[..n], &self.z2[..n], &self.z3[..n]);
+            let (f2, tmp, y0) = (&mut self.f2[..n], &mut self.tmp[..n], &self.y0[..n]);
+            for i in 0..n {
+                f2[i] = hee1 * z1[i] + hee2 * z2[i] + hee3 * z3[i];
+                tmp[i] = f2[i] + y0[i];
+            }
         }
         self.e1.solve_in_place(&mut self.tmp);
         let mut err = self.scaled_norm_tmp();
@@ -414,10 +425,18 @@ impl Radau5 {
 
     /// Accepts the step: y += z3 and the collocation polynomial for dense output and prediction.
     fn accept(&mut self) {
-        for i in 0..self.n {
-            let [c1, c2, c3] = collocation(self.z1[i], self.z2[i], self.z3[i]);
-            self.y[i] += self.z3[i];
-            (self.cont1[i], self.cont2[i], self.cont3[i]) = (c1, c2, c3);
+        let n = self.n;
+        let (z1, z2, z3) = (&self.z1[..n], &self.z2[..n], &self.z3[..n]);
+        let (k1, k2, k3) = (
+            &mut self.cont1[..n],
+            &mut self.cont2[..n],
+            &mut self.cont3[..n],
+        );
+        let y = &mut self.y[..n];
+        for i in 0..n {
+            let [c1, c2, c3] = collocation(z1[i], z2[i], z3[i]);
+            y[i] += z3[i];
+            (k1[i], k2[i], k3[i]) = (c1, c2, c3);
         }
     }
 
