@@ -163,9 +163,12 @@ impl Inputs {
         if self.excitation.is_empty() {
             excitation.iter_mut().for_each(|u| *u = 0.0);
         } else {
-            for (m, u) in excitation.iter_mut().enumerate().take(nm) {
-                let a = self.excitation[i0 * nm + m];
-                let b = self.excitation[i1 * nm + m];
+            // Whole rows: no bounds check per muscle.
+            let (r0, r1) = (
+                &self.excitation[i0 * nm..(i0 + 1) * nm],
+                &self.excitation[i1 * nm..(i1 + 1) * nm],
+            );
+            for ((u, &a), &b) in excitation.iter_mut().zip(r0).zip(r1) {
                 *u = a + w * (b - a);
             }
         }

@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::expm1::expm1;
 use super::spline::NaturalCubicSpline;
 use crate::error::{AnkleError, Result};
 
@@ -187,14 +188,14 @@ impl ExpCurve {
         }
     }
 
-    /// Written so that NaN propagates instead of reading as a slack element; exp_m1 keeps the
+    /// Written so that NaN propagates instead of reading as a slack element; expm1 keeps the
     /// toe region accurate at tiny strains.
     #[inline]
     pub(crate) fn value(&self, s: f64) -> f64 {
         if s <= 0.0 {
             0.0
         } else {
-            (self.rate * s).exp_m1() * self.scale
+            expm1(self.rate * s) * self.scale
         }
     }
 
@@ -203,7 +204,7 @@ impl ExpCurve {
         if s <= 0.0 {
             return (0.0, 0.0);
         }
-        let em1 = (self.rate * s).exp_m1();
+        let em1 = expm1(self.rate * s);
         (em1 * self.scale, self.rate * (em1 + 1.0) * self.scale)
     }
 }

@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::expm1::expm1;
 use crate::error::{AnkleError, Result};
 
 /// Strain at which the quasi-linear model is linearised to get the Maxwell spring k1.
@@ -111,7 +112,7 @@ impl LigamentParams {
         }
         let be = self.elastic_b * eps;
         (
-            self.elastic_a * be.exp_m1(),
+            self.elastic_a * expm1(be),
             self.elastic_a * self.elastic_b / self.resting_length * be.exp(),
         )
     }
@@ -171,7 +172,7 @@ impl PreparedLigament {
         let elastic = if eps <= 0.0 {
             0.0
         } else {
-            self.elastic_a * (self.elastic_b * eps).exp_m1()
+            self.elastic_a * expm1(self.elastic_b * eps)
         };
         elastic + self.maxwell_stiffness * branch_stretch
     }

@@ -1,0 +1,102 @@
+//! e^x − 1 for the exponential force laws: within 1 ulp of `f64::exp_m1`, in about two thirds
+//! of the instructions of the system library's (it runs ~36 times per right-hand side).
+
+/// 1.5·2⁵²: adding it rounds a double of magnitude < 2⁵¹ to an integer, in the low bits.
+const ROUNDING: f64 = 6_755_399_441_055_744.0;
+const INV_LN2: f64 = std::f64::consts::LOG2_E;
+/// ln 2 split so that k·LN2_HI is exact for |k| < 2²⁰ (fdlibm's Cody-Waite constants
+/// 6.93147180369123816490e-01 and 1.90821492927058770002e-10, bit for bit).
+const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+/// 1/n! for n = 13 down to 2: Taylor series of e^r − 1 on |r| ≤ ln2/2 (truncation < 1e-17 r).
+const TAYLOR: [f64; 12] = [
+    1.0 / 6_227_020_800.0,
+    1.0 / 479_001_600.0,
+    1.0 / 39_916_800.0,
+    1.0 / 3_628_800.0,
+    1.0 / 362_880.0,
+    1.0 / 40_320.0,
+    1.0 / 5_040.0,
+    1.0 / 720.0,
+    1.0 / 120.0,
+    1.0 / 24.0,
+    1.0 / 6.0,
+    0.5,
+];
+
+/// e^x − 1, accurate near 0 (the toe regions of the exponential curves).
+///
+/// x = k ln2 + r with |r| ≤ ln2/2; e^x − 1 = 2^k (e^r − 1) + (2^k − 1), written as
+/// 2 (h (e^r − 1) + (h − ½)) with h = 2^(k−1) so that every k up to overflow has a normal h.
+/// −1 below x = −40, +∞ above ln(f64::MAX); NaN stays NaN.
+#[inline]
+pub fn expm1(x: f64) -> f64 {
+    if x > 709.78 {
+        return f64::INFINITY;
+    }
+    if x < -40.0 {
+        return -1.0;
+    }
+    let shifted = x * INV_LN2 + ROUNDING;
+    let kf = shifted - ROUNDING;
+    // The integer k sits in the low mantissa bits of `shifted` (garbage only for NaN).
+    let k = (shifted.to_bits() as i64).wrapping_sub(ROUNDING.to_bits() as i64);
+    let r = (x - kf * LN2_HI) - kf * LN2_LO;
+    let mut q = TAYLOR[0];
+    for c in &TAYLOR[1..] {
+        q = q * r + c;
+    }
+    let em1_r = r + (r * r) * q;
+    // 2^(k−1) from its exponent bits (k − 1 + 1023 is in [965, 2046] here).
+    let h = f64::from_bits((k.wrapping_add(1022) as u64 & 0x7ff) << 52);
+    2.0 * (h * em1_r + (h - 0.5))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Distance in units in the last place (same-sign finite values).
+    fn ulps(a: f64, b: f64) -> u64 {
+        if a == b {
+            return 0;
+        }
+        (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs()
+    }
+
+    proptest! {
+        #[test]
+        fn matches_std_across_the_range(x in -45.0f64..709.7) {
+            let (got, want) = (expm1(x), x.exp_m1());
+            prop_assert!(ulps(got, want) <= 1, "x = {x:e}: {got:e} vs {want:e}");
+        }
+
+        #[test]
+        fn matches_std_near_zero(x in -1e-3f64..1e-3) {
+            let (got, want) = (expm1(x), x.exp_m1());
+            prop_assert!(ulps(got, want) <= 1, "x = {x:e}: {got:e} vs {want:e}");
+        }
+    }
+
+    #[test]
+    fn tiny_exact_and_special_values() {
+        for x in [1e-300, -1e-300, 1e-17, 5e-9, 0.0, 1.0, -1.0] {
+            assert!(ulps(expm1(x), x.exp_m1()) <= 1, "{x:e}");
+        }
+        assert!(expm1(f64::NAN).is_nan());
+        assert_eq!(expm1(710.0), f64::INFINITY);
+        assert_eq!(expm1(f64::INFINITY), f64::INFINITY);
+        assert_eq!(expm1(-1e6), -1.0);
+        assert_eq!(expm1(f64::NEG_INFINITY), -1.0);
+        // Just below overflow: finite and within an ulp of std.
+        assert!(ulps(expm1(709.7), 709.7f64.exp_m1()) <= 1);
+        // Rounding boundaries of k.
+        for k in -50..1024 {
+            let x = k as f64 * std::f64::consts::LN_2 * 0.5;
+            if x < 709.7 {
+                assert!(ulps(expm1(x), x.exp_m1()) <= 1, "{x:e}");
+            }
+        }
+    }
+}
