@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::expm1::expm1;
+use super::exp::expm1;
 use super::spline::NaturalCubicSpline;
 use crate::error::{AnkleError, Result};
 

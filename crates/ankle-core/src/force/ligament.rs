@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::expm1::expm1;
+use super::exp::expm1;
 use crate::error::{AnkleError, Result};
 
 /// Strain at which the quasi-linear model is linearised to get the Maxwell spring k1.

@@ -1,7 +1,7 @@
 //! Force laws of the elements: ligaments and muscle-tendon units (pure functions of scalars).
 
 pub mod curves;
-pub mod expm1;
+pub mod exp;
 pub mod ligament;
 pub mod muscle;
 pub mod spline;

@@ -23,6 +23,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::exp::exp;
 use super::muscle::{MtuConstants, MuscleParams, MuscleState};
 use crate::error::{AnkleError, Result};
 
@@ -138,7 +139,7 @@ pub fn tendon_force(strain: f64, e0: f64) -> f64 {
     if strain > e_toe {
         linear_stiffness(e0) * (strain - e_toe) + F_TOE
     } else if strain > 0.0 {
-        F_TOE / (K_TOE.exp() - 1.0) * ((K_TOE * strain / e_toe).exp() - 1.0)
+        F_TOE / (K_TOE.exp() - 1.0) * (exp(K_TOE * strain / e_toe) - 1.0)
     } else {
         0.0
     }
@@ -151,7 +152,7 @@ pub fn tendon_stiffness(strain: f64, e0: f64) -> f64 {
     if strain > e_toe {
         linear_stiffness(e0)
     } else if strain > 0.0 {
-        F_TOE / (K_TOE.exp() - 1.0) * (K_TOE / e_toe) * (K_TOE * strain / e_toe).exp()
+        F_TOE / (K_TOE.exp() - 1.0) * (K_TOE / e_toe) * exp(K_TOE * strain / e_toe)
     } else {
         0.0
     }
@@ -161,14 +162,14 @@ pub fn tendon_stiffness(strain: f64, e0: f64) -> f64 {
 #[inline]
 pub fn active_force_length(l_norm: f64, kshape_active: f64) -> f64 {
     let x = l_norm - 1.0;
-    (-(x * x) / kshape_active).exp()
+    exp(-(x * x) / kshape_active)
 }
 
 /// Exponential passive force-length multiplier (`calcfpe`): zero for l̃ ≤ 1.
 #[inline]
 pub fn passive_force_length(l_norm: f64, kshape_passive: f64, e0: f64) -> f64 {
     if l_norm > 1.0 {
-        ((kshape_passive * (l_norm - 1.0) / e0).exp() - 1.0) / (kshape_passive.exp() - 1.0)
+        (exp(kshape_passive * (l_norm - 1.0) / e0) - 1.0) / (kshape_passive.exp() - 1.0)
     } else {
         0.0
     }
@@ -301,7 +302,7 @@ impl ThelenConstants {
         if strain > self.toe_strain {
             self.linear_stiffness * (strain - self.toe_strain) + F_TOE
         } else if strain > 0.0 {
-            self.toe_scale * ((self.toe_rate * strain).exp() - 1.0)
+            self.toe_scale * (exp(self.toe_rate * strain) - 1.0)
         } else {
             0.0
         }
@@ -310,7 +311,7 @@ impl ThelenConstants {
     #[inline]
     fn passive_force_length(&self, l_norm: f64) -> f64 {
         if l_norm > 1.0 {
-            ((self.passive_rate * (l_norm - 1.0)).exp() - 1.0) * self.passive_scale
+            (exp(self.passive_rate * (l_norm - 1.0)) - 1.0) * self.passive_scale
         } else {
             0.0
         }

@@ -1,5 +1,6 @@
-//! e^x − 1 for the exponential force laws: within 1 ulp of `f64::exp_m1`, in about two thirds
-//! of the instructions of the system library's (it runs ~36 times per right-hand side).
+//! e^x and e^x − 1 for the exponential force laws, within 1 ulp of `f64::exp` and
+//! `f64::exp_m1` (tested) in about two thirds of the system library's instructions: they
+//! run ~36 times per right-hand side (glibc's `exp` also goes through an errno wrapper).
 
 /// 1.5·2⁵²: adding it rounds a double of magnitude < 2⁵¹ to an integer, in the low bits.
 const ROUNDING: f64 = 6_755_399_441_055_744.0;
@@ -52,6 +53,31 @@ pub fn expm1(x: f64) -> f64 {
     2.0 * (h * em1_r + (h - 0.5))
 }
 
+/// e^x (same reduction as [`expm1`]: 2^k (1 + (e^r − 1)), with 2^k as 2·2^(k−1)). +∞ above
+/// ln(f64::MAX); below −707 (results near the subnormal range) it defers to `f64::exp`.
+#[inline]
+pub fn exp(x: f64) -> f64 {
+    if x > 709.78 {
+        return f64::INFINITY;
+    }
+    if x < -707.0 || x.is_nan() {
+        // The subnormal range, and NaN.
+        return x.exp();
+    }
+    let shifted = x * INV_LN2 + ROUNDING;
+    let kf = shifted - ROUNDING;
+    let k = (shifted.to_bits() as i64).wrapping_sub(ROUNDING.to_bits() as i64);
+    let r = (x - kf * LN2_HI) - kf * LN2_LO;
+    let mut q = TAYLOR[0];
+    for c in &TAYLOR[1..] {
+        q = q * r + c;
+    }
+    let em1_r = r + (r * r) * q;
+    // k − 1 + 1023 is in [2, 2046] here.
+    let h = f64::from_bits((k.wrapping_add(1022) as u64 & 0x7ff) << 52);
+    2.0 * (h * (1.0 + em1_r))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -77,6 +103,30 @@ mod tests {
             let (got, want) = (expm1(x), x.exp_m1());
             prop_assert!(ulps(got, want) <= 1, "x = {x:e}: {got:e} vs {want:e}");
         }
+    }
+
+    proptest! {
+        #[test]
+        fn exp_matches_std(x in -707.0f64..709.7) {
+            let (got, want) = (exp(x), x.exp());
+            prop_assert!(ulps(got, want) <= 1, "x = {x:e}: {got:e} vs {want:e}");
+        }
+
+        #[test]
+        fn exp_matches_std_on_the_force_range(x in -60.0f64..20.0) {
+            let (got, want) = (exp(x), x.exp());
+            prop_assert!(ulps(got, want) <= 1, "x = {x:e}: {got:e} vs {want:e}");
+        }
+    }
+
+    #[test]
+    fn exp_special_values() {
+        assert!(exp(f64::NAN).is_nan());
+        assert_eq!(exp(0.0), 1.0);
+        assert_eq!(exp(710.0), f64::INFINITY);
+        assert_eq!(exp(-1e6), 0.0);
+        assert_eq!(exp(-720.0), (-720.0f64).exp());
+        assert!(ulps(exp(709.7), 709.7f64.exp()) <= 1);
     }
 
     #[test]
