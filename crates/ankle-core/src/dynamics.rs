@@ -128,7 +128,6 @@ pub fn ankle_dynamics(model: &Model, pose: &Pose, qdot: [f64; 2]) -> ChainDynami
     let foot = &model.foot;
     let rot = pose.foot.rotation.matrix();
     let r = rot * foot.center_of_mass + pose.foot.translation.vector;
-    let inertia = rot * foot.inertia * rot.transpose();
     let (j0, j1) = (u0.cross(&(r - o0)), u1.cross(&(r - o1)));
     let v = j0 * w0 + j1 * w1;
     // Accelerations at q̈ = 0: the subtalar axis turns at w0 (u0 × u1), its origin moves at
@@ -136,21 +135,26 @@ pub fn ankle_dynamics(model: &Model, pose: &Pose, qdot: [f64; 2]) -> ChainDynami
     let u01 = u0.cross(&u1);
     let origin_vel = u0.cross(&(o1 - o0)) * w0;
     let a0 = u0.cross(&v) * w0 + ((u01 * w0).cross(&(r - o1)) + u1.cross(&(v - origin_vel))) * w1;
-    let (i0, i1) = (inertia * u0, inertia * u1);
-    let omega = u0 * w0 + u1 * w1;
-    let moment0 = inertia * (u01 * (w0 * w1)) + omega.cross(&(i0 * w0 + i1 * w1));
+    // The foot's rotational terms in its neutral-pose axes, where its inertia is the stored
+    // one: there the subtalar axis is the neutral one (the foot turns about it) and the
+    // ankle axis is Rᵀ u0. Dot and cross products do not change under the rotation.
+    let (b0, b1) = (rot.transpose() * u0, model.subtalar.axis);
+    let ib = &foot.inertia;
+    let (i0, i1) = (ib * b0, ib * b1);
+    let omega = b0 * w0 + b1 * w1;
+    let moment0 = ib * (b0.cross(&b1) * (w0 * w1)) + omega.cross(&(i0 * w0 + i1 * w1));
     let m = foot.mass;
     let m00 = talus.mass * jt.norm_squared()
         + u0.dot(&(talus.inertia * u0))
         + m * j0.dot(&j0)
-        + u0.dot(&i0);
-    let m01 = m * j0.dot(&j1) + u0.dot(&i1);
-    let m11 = m * j1.dot(&j1) + u1.dot(&i1);
+        + b0.dot(&i0);
+    let m01 = m * j0.dot(&j1) + b0.dot(&i1);
+    let m11 = m * j1.dot(&j1) + b1.dot(&i1);
     ChainDynamics {
         mass_matrix: SMatrix::<f64, 2, 2>::new(m00, m01, m01, m11),
         bias: SVector::<f64, 2>::new(
-            m * j0.dot(&a0) + u0.dot(&moment0),
-            m * j1.dot(&a0) + u1.dot(&moment0),
+            m * j0.dot(&a0) + b0.dot(&moment0),
+            m * j1.dot(&a0) + b1.dot(&moment0),
         ),
         gravity_torque: SVector::<f64, 2>::new(
             talus.mass * jt.dot(g) + m * j0.dot(g),
