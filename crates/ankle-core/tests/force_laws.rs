@@ -740,6 +740,32 @@ fn static_equilibrium_has_zero_fibre_velocity() {
     }
 }
 
+/// Without activation the equilibrium is found without a scan (the residual is monotone):
+/// it must still be the shortest one, so every shorter fibre is pulled longer.
+#[test]
+fn inactive_static_equilibrium_is_the_shortest() {
+    let c = MuscleCurves::default();
+    for p in [tibialis_anterior(), soleus()] {
+        let l_min = p.min_fiber_length();
+        for i in 0..=40 {
+            let l_mt = p.tendon_slack_length * (0.95 + 0.13 * i as f64 / 40.0)
+                + p.optimal_fiber_length * (0.2 + 1.5 * i as f64 / 40.0);
+            let l_ce = static_equilibrium_fiber_length(&p, &c, l_mt, 0.0).unwrap();
+            for k in 1..=64 {
+                let shorter = l_ce - (l_ce - l_min) * k as f64 / 64.0;
+                if shorter > l_min {
+                    let s = evaluate(&p, &c, l_mt, shorter, 0.0);
+                    assert!(
+                        s.fiber_velocity >= 0.0,
+                        "l_mt = {l_mt}: shorter {shorter} v = {:e}",
+                        s.fiber_velocity
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn static_equilibrium_choices() {
     let c = MuscleCurves::default();

@@ -447,12 +447,19 @@ pub fn static_equilibrium_fiber_length(
             l
         }
     };
+    // Without activation the residual is non-increasing in l_ce (the tendon shortens, the
+    // passive force and cos θ grow), so its first root needs no scan.
+    let intervals = if a > 0.0 {
+        EQUILIBRIUM_SCAN_INTERVALS
+    } else {
+        1
+    };
     let (mut l0, mut r0) = (l_min, r_min);
-    for i in 1..=EQUILIBRIUM_SCAN_INTERVALS {
-        let l1 = if i == EQUILIBRIUM_SCAN_INTERVALS {
+    for i in 1..=intervals {
+        let l1 = if i == intervals {
             l_slack
         } else {
-            l_min + (l_slack - l_min) * (i as f64 / EQUILIBRIUM_SCAN_INTERVALS as f64)
+            l_min + (l_slack - l_min) * (i as f64 / intervals as f64)
         };
         let r1 = residual(l1);
         if !r1.is_finite() {
