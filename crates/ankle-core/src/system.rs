@@ -9,7 +9,8 @@ use nalgebra::{Matrix2, Vector2, Vector3};
 use crate::dynamics::ankle_dynamics;
 use crate::force::muscle::MuscleState;
 use crate::force::{
-    muscle_activation_rate, muscle_activation_rate_da, PreparedLigament, PreparedMuscle,
+    muscle_activation_rate, muscle_activation_rate_da, MuscleGroups, PreparedLigament,
+    PreparedMuscle,
 };
 use crate::inputs::Inputs;
 use crate::integrate::OdeSystem;
@@ -132,6 +133,10 @@ pub struct AnkleSystem<'a> {
     pub eval: Evaluation,
     /// Each muscle's curve set and constants, fixed for this simulation.
     prepared: Vec<PreparedMuscle>,
+    /// The same muscles grouped for the lane kernel.
+    muscle_groups: MuscleGroups,
+    /// Scratch: each muscle's MTU length.
+    mtu_lengths: Vec<f64>,
     /// Every element's joint-crossing segments (ligaments, then muscles).
     paths: PathTable,
     /// Each ligament's law with its constants.
@@ -149,16 +154,19 @@ pub struct AnkleSystem<'a> {
 
 impl<'a> AnkleSystem<'a> {
     pub fn new(model: &'a Model, inputs: &'a Inputs) -> Self {
+        let prepared: Vec<PreparedMuscle> = model
+            .muscles
+            .iter()
+            .map(|m| PreparedMuscle::new(&m.law, &m.params, &model.curves))
+            .collect();
         Self {
             model,
             inputs,
             layout: StateLayout::of(model),
             eval: Evaluation::new(model),
-            prepared: model
-                .muscles
-                .iter()
-                .map(|m| PreparedMuscle::new(&m.law, &m.params, &model.curves))
-                .collect(),
+            muscle_groups: MuscleGroups::new(&prepared),
+            mtu_lengths: vec![0.0; model.n_muscles()],
+            prepared,
             paths: PathTable::new(
                 model
                     .ligaments
@@ -228,18 +236,23 @@ impl<'a> AnkleSystem<'a> {
             tau[1] -= f * pk.dl_dq[1];
             mom += pk.moment_per_newton * f;
         }
-        for (m, (prep, &pk)) in self.prepared.iter().zip(mus_paths).enumerate() {
-            let st = prep.evaluate(
-                &model.curves,
-                pk.length,
-                x[lay.fiber(m)],
-                x[lay.activation(m)],
-            );
+        for (l, pk) in self.mtu_lengths.iter_mut().zip(mus_paths) {
+            *l = pk.length;
+        }
+        let (fiber, act, nm) = (lay.fiber(0), lay.activation(0), lay.n_muscles);
+        self.muscle_groups.evaluate(
+            &self.prepared,
+            &model.curves,
+            &self.mtu_lengths,
+            &x[fiber..fiber + nm],
+            &x[act..act + nm],
+            &mut e.muscles,
+        );
+        for (st, pk) in e.muscles.iter().zip(mus_paths) {
             let f = st.tendon_force;
             tau[0] -= f * pk.dl_dq[0];
             tau[1] -= f * pk.dl_dq[1];
             mom += pk.moment_per_newton * f;
-            e.muscles[m] = st;
         }
         e.element_torque = tau;
         e.element_moment = mom;

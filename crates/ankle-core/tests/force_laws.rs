@@ -851,3 +851,33 @@ proptest! {
         prop_assert!(s.tendon_force >= 0.0);
     }
 }
+
+proptest! {
+    /// The lane kernel (four paper-law muscles at once, vector instructions) gives bit for
+    /// bit what each muscle's own evaluation gives, across held, slack, passive, shortening,
+    /// lengthening and guard states; and the spline's lane lookup what its binary search gives.
+    #[test]
+    fn muscle_groups_match_single_evaluations(
+        mtu in prop::array::uniform12(0.2f64..0.7),
+        fiber in prop::array::uniform12(-0.01f64..0.2),
+        act in prop::array::uniform12(-0.1f64..1.1),
+    ) {
+        let c = MuscleCurves::default();
+        let params = [tibialis_anterior(), soleus()];
+        let prepared: Vec<PreparedMuscle> = (0..11)
+            .map(|m| PreparedMuscle::new(&MuscleLaw::Paper, &params[m % 2], &c))
+            .collect();
+        let groups = MuscleGroups::new(&prepared);
+        let mut out = vec![MuscleState::default(); 11];
+        groups.evaluate(&prepared, &c, &mtu[..11], &fiber[..11], &act[..11], &mut out);
+        for m in 0..11 {
+            let want = prepared[m].evaluate(&c, mtu[m], fiber[m], act[m]);
+            prop_assert!(format!("{:?}", out[m]) == format!("{want:?}"), "muscle {m}: {:?} vs {want:?}", out[m]);
+        }
+        let x: [f64; 4] = [fiber[0] * 10.0, fiber[1] * 10.0, mtu[2] * 3.0, f64::NAN];
+        let lanes = c.force_length.eval_lanes(x);
+        for i in 0..4 {
+            prop_assert_eq!(lanes[i].to_bits(), c.force_length.eval(x[i]).to_bits());
+        }
+    }
+}

@@ -94,6 +94,18 @@ impl MuscleCurves {
         }
     }
 
+    /// [`Self::force_length`] in every lane, bit for bit.
+    #[inline(always)]
+    pub fn force_length_lanes<const L: usize>(&self, l_norm: [f64; L]) -> [f64; L] {
+        let f = self.force_length.eval_lanes(l_norm);
+        let mut out = [0.0; L];
+        for i in 0..L {
+            // Written so that NaN propagates instead of reading as zero force.
+            out[i] = if f[i] <= 0.0 { 0.0 } else { f[i] };
+        }
+        out
+    }
+
     /// Active force-length and its derivative d f_l / d l̃ (zero where clamped).
     pub fn force_length_d(&self, l_norm: f64) -> (f64, f64) {
         let (f, df) = self.force_length.eval_d(l_norm);
@@ -176,8 +188,8 @@ fn exp_curve(s: f64, k: f64, s1: f64) -> (f64, f64) {
 /// (the muscle keeps one per curve for the whole simulation).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct ExpCurve {
-    rate: f64,
-    scale: f64,
+    pub(crate) rate: f64,
+    pub(crate) scale: f64,
 }
 
 impl ExpCurve {

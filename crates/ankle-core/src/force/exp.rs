@@ -53,6 +53,37 @@ pub fn expm1(x: f64) -> f64 {
     2.0 * (h * em1_r + (h - 0.5))
 }
 
+/// [`expm1`] in every lane, bit for bit, written step by step over the lanes so that the
+/// compiler turns each step into vector instructions (the bit tricks included).
+#[inline(always)]
+pub fn expm1_lanes<const L: usize>(x: [f64; L]) -> [f64; L] {
+    let mut shifted = [0.0; L];
+    for i in 0..L {
+        shifted[i] = x[i] * INV_LN2 + ROUNDING;
+    }
+    let mut r = [0.0; L];
+    for i in 0..L {
+        let kf = shifted[i] - ROUNDING;
+        r[i] = (x[i] - kf * LN2_HI) - kf * LN2_LO;
+    }
+    let mut q = [TAYLOR[0]; L];
+    for c in &TAYLOR[1..] {
+        for i in 0..L {
+            q[i] = q[i] * r[i] + c;
+        }
+    }
+    let mut out = [0.0; L];
+    for i in 0..L {
+        let em1_r = r[i] + (r[i] * r[i]) * q[i];
+        let k = (shifted[i].to_bits() as i64).wrapping_sub(ROUNDING.to_bits() as i64);
+        let h = f64::from_bits((k.wrapping_add(1022) as u64 & 0x7ff) << 52);
+        let y = 2.0 * (h * em1_r + (h - 0.5));
+        let y = if x[i] < -40.0 { -1.0 } else { y };
+        out[i] = if x[i] > 709.78 { f64::INFINITY } else { y };
+    }
+    out
+}
+
 /// e^x (same reduction as [`expm1`]: 2^k (1 + (e^r − 1)), with 2^k as 2·2^(k−1)). +∞ above
 /// ln(f64::MAX); below −707 (results near the subnormal range) it defers to `f64::exp`.
 #[inline]
@@ -116,6 +147,16 @@ mod tests {
         fn exp_matches_std_on_the_force_range(x in -60.0f64..20.0) {
             let (got, want) = (exp(x), x.exp());
             prop_assert!(ulps(got, want) <= 1, "x = {x:e}: {got:e} vs {want:e}");
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn lanes_equal_single_values(x in prop::array::uniform4(-50.0f64..800.0)) {
+            let v = expm1_lanes(x);
+            for i in 0..4 {
+                prop_assert_eq!(v[i].to_bits(), expm1(x[i]).to_bits());
+            }
         }
     }
 

@@ -11,7 +11,7 @@ pub use curves::{MuscleCurves, FORCE_LENGTH_SOURCE};
 pub use ligament::{LigamentParams, PreparedLigament, DEFAULT_LIGAMENT_MAX_FORCE};
 pub use muscle::{
     activation_rate, evaluate, static_equilibrium_fiber_length, MtuConstants, MuscleConstants,
-    MuscleParams, MuscleState,
+    MuscleParams, MuscleState, PaperLanes,
 };
 pub use spline::NaturalCubicSpline;
 pub use thelen::{ThelenConstants, ThelenParams};
@@ -79,6 +79,110 @@ impl PreparedMuscle {
         match self {
             Self::Paper(k) => muscle::evaluate_with(k, c, mtu_length, fiber_length, activation),
             Self::Thelen2003(k) => thelen::evaluate_with(k, mtu_length, fiber_length, activation),
+        }
+    }
+}
+
+/// Muscles per group of the lane kernel.
+const GROUP: usize = 4;
+
+/// A model's muscles arranged for evaluating all of them: the paper-law muscles in groups of
+/// [`GROUP`] for the lane kernel ([`PaperLanes`]), the others one at a time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MuscleGroups {
+    /// Lanes, the muscle of each lane, and how many lanes are used (the others repeat the
+    /// group's last muscle and are not written back).
+    paper: Vec<(PaperLanes<GROUP>, [usize; GROUP], usize)>,
+    single: Vec<usize>,
+}
+
+impl MuscleGroups {
+    pub fn new(prepared: &[PreparedMuscle]) -> Self {
+        let paper_muscles: Vec<(usize, &MuscleConstants)> = prepared
+            .iter()
+            .enumerate()
+            .filter_map(|(m, p)| match p {
+                PreparedMuscle::Paper(k) => Some((m, k)),
+                PreparedMuscle::Thelen2003(_) => None,
+            })
+            .collect();
+        let paper = paper_muscles
+            .chunks(GROUP)
+            .map(|chunk| {
+                let pick = |i: usize| chunk[i.min(chunk.len() - 1)];
+                let lanes = PaperLanes::new(std::array::from_fn(|i| pick(i).1));
+                (lanes, std::array::from_fn(|i| pick(i).0), chunk.len())
+            })
+            .collect();
+        let single = prepared
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| !matches!(p, PreparedMuscle::Paper(_)))
+            .map(|(m, _)| m)
+            .collect();
+        Self { paper, single }
+    }
+
+    /// Every muscle's state (by muscle index) into `out`: bit for bit what
+    /// [`PreparedMuscle::evaluate`] gives one by one. Runs the AVX2 build of the same code
+    /// where the CPU has it (no fused multiply-add, so the same results).
+    pub fn evaluate(
+        &self,
+        prepared: &[PreparedMuscle],
+        c: &MuscleCurves,
+        mtu_length: &[f64],
+        fiber_length: &[f64],
+        activation: &[f64],
+        out: &mut [MuscleState],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            unsafe { self.evaluate_avx2(prepared, c, mtu_length, fiber_length, activation, out) };
+            return;
+        }
+        self.evaluate_portable(prepared, c, mtu_length, fiber_length, activation, out);
+    }
+
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn evaluate_avx2(
+        &self,
+        prepared: &[PreparedMuscle],
+        c: &MuscleCurves,
+        mtu_length: &[f64],
+        fiber_length: &[f64],
+        activation: &[f64],
+        out: &mut [MuscleState],
+    ) {
+        self.evaluate_portable(prepared, c, mtu_length, fiber_length, activation, out);
+    }
+
+    #[inline(always)]
+    fn evaluate_portable(
+        &self,
+        prepared: &[PreparedMuscle],
+        c: &MuscleCurves,
+        mtu_length: &[f64],
+        fiber_length: &[f64],
+        activation: &[f64],
+        out: &mut [MuscleState],
+    ) {
+        for (lanes, index, used) in &self.paper {
+            let states = lanes.evaluate(
+                c,
+                index.map(|m| mtu_length[m]),
+                index.map(|m| fiber_length[m]),
+                index.map(|m| activation[m]),
+            );
+            for (&m, st) in index.iter().zip(states).take(*used) {
+                out[m] = st;
+            }
+        }
+        for &m in &self.single {
+            out[m] = prepared[m].evaluate(c, mtu_length[m], fiber_length[m], activation[m]);
         }
     }
 }

@@ -5,6 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::curves::{ExpCurve, MuscleCurves};
+use super::exp::expm1_lanes;
 use crate::error::{AnkleError, Result};
 
 /// Cosine of the largest pennation angle at which the fibre is held (OpenSim: acos(0.1) ≈ 84.26°).
@@ -241,7 +242,7 @@ pub fn evaluate(
     )
 }
 
-/// [`evaluate`] with the muscle's constants computed beforehand (the right-hand side's path).
+/// [`evaluate`] with the muscle's constants computed beforehand: [`PaperLanes`] with one lane.
 #[inline]
 pub fn evaluate_with(
     k: &MuscleConstants,
@@ -250,48 +251,134 @@ pub fn evaluate_with(
     fiber_length: f64,
     activation: f64,
 ) -> MuscleState {
-    let g = &k.mtu;
-    let (h, l_min) = (g.thickness, g.min_fiber_length);
-    let held = fiber_length <= l_min;
-    // Comparison form keeps a NaN state NaN instead of silently holding it.
-    let l_ce = if fiber_length < l_min {
-        l_min
-    } else {
-        fiber_length
-    };
-    // r = l cos θ; one division gives both cos θ = r/l and 1/cos θ = l/r (r ≥ 0.1 l: held).
-    let r = ((l_ce - h) * (l_ce + h)).sqrt();
-    let inv = (l_ce * r).recip();
-    let cos = r * r * inv;
-    let tendon_length = mtu_length - r;
-    let tendon_strain = g.tendon_strain(mtu_length, r);
-    let f_t = k.tendon.value(tendon_strain);
-    let l_norm = l_ce * g.inv_optimal_fiber_length;
-    let f_l = c.force_length(l_norm);
-    let f_pe = k.passive.value(l_norm - 1.0);
-    let a = if activation < 0.0 { 0.0 } else { activation };
-    let active_gain = a * f_l;
-    let v_norm = k
-        .velocity
-        .solve(active_gain, f_t * l_ce * l_ce * inv - f_pe);
-    let f_v = c.force_velocity(v_norm);
-    let f_max = g.max_isometric_force;
-    let mut fiber_velocity = v_norm * g.velocity_scale;
-    if held && fiber_velocity < 0.0 {
-        fiber_velocity = 0.0;
+    PaperLanes::new([k]).evaluate(c, [mtu_length], [fiber_length], [activation])[0]
+}
+
+/// `[f(0), …, f(L − 1)]`: one step of a lane kernel.
+#[inline(always)]
+fn lanes<const L: usize>(f: impl Fn(usize) -> f64) -> [f64; L] {
+    let mut v = [0.0; L];
+    for (i, x) in v.iter_mut().enumerate() {
+        *x = f(i);
     }
-    MuscleState {
-        fiber_length: l_ce,
-        cos_pennation: cos,
-        tendon_length,
-        tendon_strain,
-        tendon_force: f_max * f_t,
-        active_force: f_max * active_gain * f_v,
-        passive_force: f_max * (f_pe + c.passive_damping * v_norm),
-        fiber_velocity,
-        normalized_velocity: v_norm,
-        force_length: f_l,
-        force_velocity: f_v,
+    v
+}
+
+/// `L` muscles under the paper's curve set, one per lane, evaluated together: every step is
+/// one loop over the lanes with both sides of each choice computed, so the compiler turns it
+/// into vector instructions. A lane runs the same operations as a single muscle, so the
+/// results are bit for bit those of [`evaluate_with`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PaperLanes<const L: usize> {
+    max_isometric_force: [f64; L],
+    thickness: [f64; L],
+    min_fiber_length: [f64; L],
+    inv_optimal_fiber_length: [f64; L],
+    tendon_slack_length: [f64; L],
+    inv_tendon_slack_length: [f64; L],
+    velocity_scale: [f64; L],
+    tendon_rate: [f64; L],
+    tendon_scale: [f64; L],
+    passive_rate: [f64; L],
+    passive_scale: [f64; L],
+    velocity: VelocityInverse,
+}
+
+impl<const L: usize> PaperLanes<L> {
+    /// Lanes of `muscles` (all prepared with the same curves).
+    pub fn new(muscles: [&MuscleConstants; L]) -> Self {
+        Self {
+            max_isometric_force: muscles.map(|k| k.mtu.max_isometric_force),
+            thickness: muscles.map(|k| k.mtu.thickness),
+            min_fiber_length: muscles.map(|k| k.mtu.min_fiber_length),
+            inv_optimal_fiber_length: muscles.map(|k| k.mtu.inv_optimal_fiber_length),
+            tendon_slack_length: muscles.map(|k| k.mtu.tendon_slack_length),
+            inv_tendon_slack_length: muscles.map(|k| k.mtu.inv_tendon_slack_length),
+            velocity_scale: muscles.map(|k| k.mtu.velocity_scale),
+            tendon_rate: muscles.map(|k| k.tendon.rate),
+            tendon_scale: muscles.map(|k| k.tendon.scale),
+            passive_rate: muscles.map(|k| k.passive.rate),
+            passive_scale: muscles.map(|k| k.passive.scale),
+            velocity: muscles[0].velocity,
+        }
+    }
+
+    /// [`evaluate`] of every lane.
+    #[inline(always)]
+    pub fn evaluate(
+        &self,
+        c: &MuscleCurves,
+        mtu_length: [f64; L],
+        fiber_length: [f64; L],
+        activation: [f64; L],
+    ) -> [MuscleState; L] {
+        let (l_min, h) = (&self.min_fiber_length, &self.thickness);
+        // Comparison form keeps a NaN state NaN instead of silently holding it.
+        let l_ce = lanes::<L>(|i| {
+            if fiber_length[i] < l_min[i] {
+                l_min[i]
+            } else {
+                fiber_length[i]
+            }
+        });
+        // r = l cos θ; one division gives cos θ = r/l and 1/cos θ = l/r (r ≥ 0.1 l: held).
+        let r = lanes::<L>(|i| ((l_ce[i] - h[i]) * (l_ce[i] + h[i])).sqrt());
+        let inv = lanes::<L>(|i| (l_ce[i] * r[i]).recip());
+        let strain = lanes::<L>(|i| {
+            (mtu_length[i] - r[i] - self.tendon_slack_length[i]) * self.inv_tendon_slack_length[i]
+        });
+        let l_norm = lanes::<L>(|i| l_ce[i] * self.inv_optimal_fiber_length[i]);
+        let t_em1 = expm1_lanes(lanes::<L>(|i| self.tendon_rate[i] * strain[i]));
+        let p_em1 = expm1_lanes(lanes::<L>(|i| self.passive_rate[i] * (l_norm[i] - 1.0)));
+        // Written so that NaN propagates instead of reading as a slack element.
+        let f_t = lanes::<L>(|i| {
+            let v = t_em1[i] * self.tendon_scale[i];
+            if strain[i] <= 0.0 {
+                0.0
+            } else {
+                v
+            }
+        });
+        let f_pe = lanes::<L>(|i| {
+            let v = p_em1[i] * self.passive_scale[i];
+            if l_norm[i] - 1.0 <= 0.0 {
+                0.0
+            } else {
+                v
+            }
+        });
+        let f_l = c.force_length_lanes(l_norm);
+        let gain = lanes::<L>(|i| {
+            let a = activation[i];
+            (if a < 0.0 { 0.0 } else { a }) * f_l[i]
+        });
+        let target = lanes::<L>(|i| f_t[i] * l_ce[i] * l_ce[i] * inv[i] - f_pe[i]);
+        let v_norm = self.velocity.solve_lanes(gain, target);
+        let f_v = self.velocity.force_velocity_lanes(v_norm);
+        let mut out = [MuscleState::default(); L];
+        for (i, o) in out.iter_mut().enumerate() {
+            let f_max = self.max_isometric_force[i];
+            let held = fiber_length[i] <= l_min[i];
+            let fiber_velocity = v_norm[i] * self.velocity_scale[i];
+            *o = MuscleState {
+                fiber_length: l_ce[i],
+                cos_pennation: r[i] * r[i] * inv[i],
+                tendon_length: mtu_length[i] - r[i],
+                tendon_strain: strain[i],
+                tendon_force: f_max * f_t[i],
+                active_force: f_max * gain[i] * f_v[i],
+                passive_force: f_max * (f_pe[i] + self.velocity.damping * v_norm[i]),
+                fiber_velocity: if held && fiber_velocity < 0.0 {
+                    0.0
+                } else {
+                    fiber_velocity
+                },
+                normalized_velocity: v_norm[i],
+                force_length: f_l[i],
+                force_velocity: f_v[i],
+            };
+        }
+        out
     }
 }
 
@@ -320,53 +407,56 @@ impl VelocityInverse {
         }
     }
 
-    #[inline]
-    fn solve(&self, k: f64, target: f64) -> f64 {
-        // c > 0 is validated with the curves; a NaN input stops here, an infinite one ends
-        // as NaN or infinity below (the comparisons are written to let NaN through).
-        let (af, c) = (self.af, self.damping);
-        let h_at_zero = k - target;
-        if h_at_zero.is_nan() || c.is_nan() || c <= 0.0 {
-            return f64::NAN;
-        }
-        if h_at_zero == 0.0 {
-            return 0.0;
-        }
-        if h_at_zero > 0.0 {
-            if -c - target >= 0.0 {
-                // Root at ṽ ≤ −1 on the linear guard of f_v.
-                let s = af / (1.0 + af);
-                return (target - k * s) / (k * s + c);
-            }
-            // k a_f (1+ṽ) + (c ṽ − target)(a_f − ṽ) = 0, i.e. c ṽ² − b ṽ − d = 0 with d > 0:
-            // the negative root, in the form that does not cancel.
+    /// The root in every lane: both branches' roots are computed and one is picked (the one
+    /// a branching solve would take, so a NaN input gives NaN; no damping gives NaN).
+    #[inline(always)]
+    fn solve_lanes<const L: usize>(&self, k: [f64; L], target: [f64; L]) -> [f64; L] {
+        let (af, c, alpha, beta) = (self.af, self.damping, self.alpha, self.beta);
+        let guard_slope = af / (1.0 + af);
+        let mut out = [0.0; L];
+        for i in 0..L {
+            let (k, target) = (k[i], target[i]);
+            let h_at_zero = k - target;
+            // Shortening (h(0) > 0): k a_f (1+ṽ) + (c ṽ − target)(a_f − ṽ) = 0, i.e.
+            // c ṽ² − b ṽ − d = 0 with d > 0: the negative root, in the form that does not cancel.
             let b = af * (k + c) + target;
             let d = af * h_at_zero;
             let root = (b * b + 4.0 * c * d).sqrt();
-            let v = if b >= 0.0 {
-                -2.0 * d / (b + root)
-            } else {
-                (b - root) / (2.0 * c)
-            };
-            v.clamp(-1.0, 0.0)
-        } else {
-            // k (1+αṽ) + (c ṽ − target)(1+βṽ) = 0, i.e. cβ ṽ² + b ṽ − e = 0 with e > 0:
-            // the positive root.
-            let (alpha, beta) = (self.alpha, self.beta);
-            let b = k * alpha + c - target * beta;
+            let (s1, s2) = (-2.0 * d / (b + root), (b - root) / (2.0 * c));
+            let short = if b >= 0.0 { s1 } else { s2 }.clamp(-1.0, 0.0);
+            // Root at ṽ ≤ −1 on the linear guard of f_v (when h(−1) ≥ 0).
+            let guard = (target - k * guard_slope) / (k * guard_slope + c);
+            // Lengthening (h(0) < 0): k (1+αṽ) + (c ṽ − target)(1+βṽ) = 0, i.e.
+            // cβ ṽ² + b ṽ − e = 0 with e > 0: the positive root.
+            let bl = k * alpha + c - target * beta;
             let e = -h_at_zero;
-            let root = (b * b + 4.0 * c * beta * e).sqrt();
-            let v = if b > 0.0 {
-                2.0 * e / (b + root)
-            } else {
-                (root - b) / (2.0 * c * beta)
-            };
-            if v < 0.0 {
-                0.0
-            } else {
-                v
-            }
+            let root_l = (bl * bl + 4.0 * c * beta * e).sqrt();
+            let (l1, l2) = (2.0 * e / (bl + root_l), (root_l - bl) / (2.0 * c * beta));
+            let long = if bl > 0.0 { l1 } else { l2 };
+            let long = if long < 0.0 { 0.0 } else { long };
+            let shortening = if -c - target >= 0.0 { guard } else { short };
+            let v = if h_at_zero > 0.0 { shortening } else { long };
+            let v = if h_at_zero == 0.0 { 0.0 } else { v };
+            out[i] = if c > 0.0 { v } else { f64::NAN };
         }
+        out
+    }
+
+    /// f_v(ṽ) in every lane ([`MuscleCurves::force_velocity`], same operations).
+    #[inline(always)]
+    fn force_velocity_lanes<const L: usize>(&self, v: [f64; L]) -> [f64; L] {
+        let (af, alpha, beta) = (self.af, self.alpha, self.beta);
+        let slope = af / (1.0 + af);
+        let mut out = [0.0; L];
+        for i in 0..L {
+            let v = v[i];
+            let lengthening = (1.0 + alpha * v) / (1.0 + beta * v);
+            let shortening = af * (1.0 + v) / (af - v);
+            let guard = slope * (1.0 + v);
+            let below = if v >= -1.0 { shortening } else { guard };
+            out[i] = if v > 0.0 { lengthening } else { below };
+        }
+        out
     }
 }
 

@@ -20,6 +20,8 @@ pub struct NaturalCubicSpline {
     m: Vec<f64>,
     /// Per interval i, the cubic `c0 + c1 t + c2 t² + c3 t³` in t = x − x[i] (value-only path).
     cubic: Vec<[f64; 4]>,
+    /// Slopes of the linear extrapolation below the first and above the last knot.
+    end_slopes: [f64; 2],
 }
 
 /// The serialised form of a spline: its knots.
@@ -95,7 +97,15 @@ impl NaturalCubicSpline {
                 [y[i], slope, 0.5 * m[i], (m[i + 1] - m[i]) / (6.0 * h)]
             })
             .collect();
-        Ok(Self { x, y, m, cubic })
+        let mut spline = Self {
+            x,
+            y,
+            m,
+            cubic,
+            end_slopes: [0.0; 2],
+        };
+        spline.end_slopes = [spline.slope_at_first(), spline.slope_at_last()];
+        Ok(spline)
     }
 
     /// Knot abscissae.
@@ -161,12 +171,53 @@ impl NaturalCubicSpline {
         (value, slope)
     }
 
+    /// [`Self::eval`] in every lane, bit for bit: the interval comes from counting the knots
+    /// at or below x (what the binary search finds), so the lanes need no branches.
+    #[inline(always)]
+    pub fn eval_lanes<const L: usize>(&self, x: [f64; L]) -> [f64; L] {
+        let n = self.x.len();
+        // Counted in doubles: a compare-and-add per knot and lane, which vectorises.
+        let mut count = [0.0f64; L];
+        for &k in &self.x {
+            for i in 0..L {
+                count[i] += if x[i] >= k { 1.0 } else { 0.0 };
+            }
+        }
+        let (x0, xn) = (self.x[0], self.x[n - 1]);
+        let (y0, yn) = (self.y[0], self.y[n - 1]);
+        let (left, right) = (self.end_slope_left(), self.end_slope_right());
+        let mut out = [0.0; L];
+        for i in 0..L {
+            let v = x[i];
+            // NaN counts no knot: interval 0, and the value stays NaN.
+            let k = (count[i] as usize).clamp(1, n - 1) - 1;
+            let t = v - self.x[k];
+            let [c0, c1, c2, c3] = self.cubic[k];
+            let inner = c0 + t * (c1 + t * (c2 + t * c3));
+            let below = y0 + left * (v - x0);
+            let above = yn + right * (v - xn);
+            let v_in = if v >= xn { above } else { inner };
+            out[i] = if v <= x0 { below } else { v_in };
+        }
+        out
+    }
+
+    #[inline]
     fn end_slope_left(&self) -> f64 {
+        self.end_slopes[0]
+    }
+
+    #[inline]
+    fn end_slope_right(&self) -> f64 {
+        self.end_slopes[1]
+    }
+
+    fn slope_at_first(&self) -> f64 {
         let h = self.x[1] - self.x[0];
         (self.y[1] - self.y[0]) / h - h * (2.0 * self.m[0] + self.m[1]) / 6.0
     }
 
-    fn end_slope_right(&self) -> f64 {
+    fn slope_at_last(&self) -> f64 {
         let n = self.x.len();
         let h = self.x[n - 1] - self.x[n - 2];
         (self.y[n - 1] - self.y[n - 2]) / h + h * (self.m[n - 2] + 2.0 * self.m[n - 1]) / 6.0
