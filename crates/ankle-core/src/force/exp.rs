@@ -25,6 +25,16 @@ const TAYLOR: [f64; 12] = [
     0.5,
 ];
 
+/// 2^(k−1) from `shifted` = ROUNDING + k (k an integer with k − 1 + 1023 in [1, 2046]):
+/// ROUNDING + k + 1022 has k + 1022 in its low mantissa bits (ROUNDING's are zero there), and
+/// shifting them into the exponent field gives the power of two. Float add and integer shift
+/// only, so it vectorises; garbage (but no panic) outside that range, where callers select
+/// another value.
+#[inline(always)]
+fn half_power_of_two(shifted: f64) -> f64 {
+    f64::from_bits((shifted + 1022.0).to_bits() << 52)
+}
+
 /// e^x − 1, accurate near 0 (the toe regions of the exponential curves).
 ///
 /// x = k ln2 + r with |r| ≤ ln2/2; e^x − 1 = 2^k (e^r − 1) + (2^k − 1), written as
@@ -40,16 +50,13 @@ pub fn expm1(x: f64) -> f64 {
     }
     let shifted = x * INV_LN2 + ROUNDING;
     let kf = shifted - ROUNDING;
-    // The integer k sits in the low mantissa bits of `shifted` (garbage only for NaN).
-    let k = (shifted.to_bits() as i64).wrapping_sub(ROUNDING.to_bits() as i64);
     let r = (x - kf * LN2_HI) - kf * LN2_LO;
     let mut q = TAYLOR[0];
     for c in &TAYLOR[1..] {
         q = q * r + c;
     }
     let em1_r = r + (r * r) * q;
-    // 2^(k−1) from its exponent bits (k − 1 + 1023 is in [965, 2046] here).
-    let h = f64::from_bits((k.wrapping_add(1022) as u64 & 0x7ff) << 52);
+    let h = half_power_of_two(shifted);
     2.0 * (h * em1_r + (h - 0.5))
 }
 
@@ -75,8 +82,7 @@ pub fn expm1_lanes<const L: usize>(x: [f64; L]) -> [f64; L] {
     let mut out = [0.0; L];
     for i in 0..L {
         let em1_r = r[i] + (r[i] * r[i]) * q[i];
-        let k = (shifted[i].to_bits() as i64).wrapping_sub(ROUNDING.to_bits() as i64);
-        let h = f64::from_bits((k.wrapping_add(1022) as u64 & 0x7ff) << 52);
+        let h = half_power_of_two(shifted[i]);
         let y = 2.0 * (h * em1_r + (h - 0.5));
         let y = if x[i] < -40.0 { -1.0 } else { y };
         out[i] = if x[i] > 709.78 { f64::INFINITY } else { y };
@@ -97,16 +103,13 @@ pub fn exp(x: f64) -> f64 {
     }
     let shifted = x * INV_LN2 + ROUNDING;
     let kf = shifted - ROUNDING;
-    let k = (shifted.to_bits() as i64).wrapping_sub(ROUNDING.to_bits() as i64);
     let r = (x - kf * LN2_HI) - kf * LN2_LO;
     let mut q = TAYLOR[0];
     for c in &TAYLOR[1..] {
         q = q * r + c;
     }
     let em1_r = r + (r * r) * q;
-    // k − 1 + 1023 is in [2, 2046] here.
-    let h = f64::from_bits((k.wrapping_add(1022) as u64 & 0x7ff) << 52);
-    2.0 * (h * (1.0 + em1_r))
+    2.0 * (half_power_of_two(shifted) * (1.0 + em1_r))
 }
 
 #[cfg(test)]

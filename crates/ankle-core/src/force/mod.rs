@@ -171,6 +171,18 @@ impl MuscleGroups {
         out: &mut [MuscleState],
     ) {
         for (lanes, index, used) in &self.paper {
+            let first = index[0];
+            if *used == GROUP && index.iter().enumerate().all(|(i, &m)| m == first + i) {
+                // Consecutive muscles: whole slices, one bounds check each.
+                let range = first..first + GROUP;
+                let lane = |v: &[f64]| -> [f64; GROUP] {
+                    v[range.clone()].try_into().expect("GROUP values")
+                };
+                let states =
+                    lanes.evaluate(c, lane(mtu_length), lane(fiber_length), lane(activation));
+                out[range.clone()].copy_from_slice(&states);
+                continue;
+            }
             let states = lanes.evaluate(
                 c,
                 index.map(|m| mtu_length[m]),
