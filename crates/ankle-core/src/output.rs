@@ -76,7 +76,7 @@ pub fn unit_of(column: &str) -> &'static str {
     }
 }
 
-/// Fill one output row. `required` holds (torque[2], moment[3]) in prescribed mode.
+/// Fill one output row. `required` holds (`torque[2]`, `moment[3]`) in prescribed mode.
 pub fn fill_row(
     model: &Model,
     e: &Evaluation,

@@ -1,6 +1,7 @@
 //! Force laws of the elements: ligaments and muscle-tendon units (pure functions of scalars).
 
 pub mod curves;
+pub mod equilibrium;
 pub mod exp;
 pub mod ligament;
 pub mod muscle;
@@ -87,7 +88,7 @@ impl PreparedMuscle {
 const GROUP: usize = 4;
 
 /// A model's muscles arranged for evaluating all of them: the paper-law muscles in groups of
-/// [`GROUP`] for the lane kernel ([`PaperLanes`]), the others one at a time.
+/// four for the lane kernel ([`PaperLanes`]), the others one at a time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MuscleGroups {
     /// Lanes, the muscle of each lane, and how many lanes are used (the others repeat the
