@@ -35,35 +35,11 @@ fn half_power_of_two(shifted: f64) -> f64 {
     f64::from_bits((shifted + 1022.0).to_bits() << 52)
 }
 
-/// e^x − 1, accurate near 0 (the toe regions of the exponential curves).
-///
-/// x = k ln2 + r with |r| ≤ ln2/2; e^x − 1 = 2^k (e^r − 1) + (2^k − 1), written as
-/// 2 (h (e^r − 1) + (h − ½)) with h = 2^(k−1) so that every k up to overflow has a normal h.
-/// −1 below x = −40, +∞ above ln(f64::MAX); NaN stays NaN.
-#[inline]
-pub fn expm1(x: f64) -> f64 {
-    if x > 709.78 {
-        return f64::INFINITY;
-    }
-    if x < -40.0 {
-        return -1.0;
-    }
-    let shifted = x * INV_LN2 + ROUNDING;
-    let kf = shifted - ROUNDING;
-    let r = (x - kf * LN2_HI) - kf * LN2_LO;
-    let mut q = TAYLOR[0];
-    for c in &TAYLOR[1..] {
-        q = q * r + c;
-    }
-    let em1_r = r + (r * r) * q;
-    let h = half_power_of_two(shifted);
-    2.0 * (h * em1_r + (h - 0.5))
-}
-
-/// [`expm1`] in every lane, bit for bit, written step by step over the lanes so that the
-/// compiler turns each step into vector instructions (the bit tricks included).
+/// The shared reduction x = k ln2 + r, |r| ≤ ln2/2, in every lane: (2^(k−1), e^r − 1), the
+/// latter from the Taylor series. Each step is one loop over the lanes, so the compiler turns
+/// it into vector instructions (the bit tricks included).
 #[inline(always)]
-pub fn expm1_lanes<const L: usize>(x: [f64; L]) -> [f64; L] {
+fn reduce<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
     let mut shifted = [0.0; L];
     for i in 0..L {
         shifted[i] = x[i] * INV_LN2 + ROUNDING;
@@ -79,19 +55,39 @@ pub fn expm1_lanes<const L: usize>(x: [f64; L]) -> [f64; L] {
             q[i] = q[i] * r[i] + c;
         }
     }
+    let (mut h, mut em1_r) = ([0.0; L], [0.0; L]);
+    for i in 0..L {
+        h[i] = half_power_of_two(shifted[i]);
+        em1_r[i] = r[i] + (r[i] * r[i]) * q[i];
+    }
+    (h, em1_r)
+}
+
+/// e^x − 1 in every lane, accurate near 0 (the toe regions of the exponential curves).
+///
+/// e^x − 1 = 2^k (e^r − 1) + (2^k − 1), written as 2 (h (e^r − 1) + (h − ½)) with
+/// h = 2^(k−1) so that every k up to overflow has a normal h. −1 below x = −40, +∞ above
+/// ln(f64::MAX); NaN stays NaN.
+#[inline(always)]
+pub fn expm1_lanes<const L: usize>(x: [f64; L]) -> [f64; L] {
+    let (h, em1_r) = reduce(x);
     let mut out = [0.0; L];
     for i in 0..L {
-        let em1_r = r[i] + (r[i] * r[i]) * q[i];
-        let h = half_power_of_two(shifted[i]);
-        let y = 2.0 * (h * em1_r + (h - 0.5));
+        let y = 2.0 * (h[i] * em1_r[i] + (h[i] - 0.5));
         let y = if x[i] < -40.0 { -1.0 } else { y };
         out[i] = if x[i] > 709.78 { f64::INFINITY } else { y };
     }
     out
 }
 
-/// e^x (same reduction as [`expm1`]: 2^k (1 + (e^r − 1)), with 2^k as 2·2^(k−1)). +∞ above
-/// ln(f64::MAX); below −707 (results near the subnormal range) it defers to `f64::exp`.
+/// [`expm1_lanes`] of one value.
+#[inline]
+pub fn expm1(x: f64) -> f64 {
+    expm1_lanes([x])[0]
+}
+
+/// e^x = 2^k (1 + (e^r − 1)), with 2^k as 2·2^(k−1) (the reduction of [`expm1_lanes`]). +∞
+/// above ln(f64::MAX); below −707 (results near the subnormal range) it defers to `f64::exp`.
 #[inline]
 pub fn exp(x: f64) -> f64 {
     if x > 709.78 {
@@ -101,15 +97,8 @@ pub fn exp(x: f64) -> f64 {
         // The subnormal range, and NaN.
         return x.exp();
     }
-    let shifted = x * INV_LN2 + ROUNDING;
-    let kf = shifted - ROUNDING;
-    let r = (x - kf * LN2_HI) - kf * LN2_LO;
-    let mut q = TAYLOR[0];
-    for c in &TAYLOR[1..] {
-        q = q * r + c;
-    }
-    let em1_r = r + (r * r) * q;
-    2.0 * (half_power_of_two(shifted) * (1.0 + em1_r))
+    let ([h], [em1_r]) = reduce([x]);
+    2.0 * (h * (1.0 + em1_r))
 }
 
 #[cfg(test)]
@@ -154,11 +143,12 @@ mod tests {
     }
 
     proptest! {
+        /// Four lanes at once (the vectorised build) are as accurate as one.
         #[test]
-        fn lanes_equal_single_values(x in prop::array::uniform4(-50.0f64..800.0)) {
+        fn four_lanes_match_std(x in prop::array::uniform4(-45.0f64..709.7)) {
             let v = expm1_lanes(x);
             for i in 0..4 {
-                prop_assert_eq!(v[i].to_bits(), expm1(x[i]).to_bits());
+                prop_assert!(ulps(v[i], x[i].exp_m1()) <= 1, "x = {:e}: {:e}", x[i], v[i]);
             }
         }
     }
