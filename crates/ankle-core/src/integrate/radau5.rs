@@ -42,9 +42,6 @@ const TI32: f64 = 2.571_926_949_855_605_429_2;
 const TI33: f64 = -0.596_039_204_828_224_924_97;
 
 const NIT: usize = 7;
-/// Recompute the Jacobian only when the Newton contraction exceeded this. Hairer's 0.1 for
-/// costly Jacobians: ours is ~6 RHS-equivalents, and on the benchmark cases 0.1 needs 20 %
-/// fewer instructions than the default 0.001 (docs/status.md).
 /// Recompute the Jacobian only when the Newton contraction exceeded this (Hairer's THET).
 /// Ours costs ~6 RHS-equivalents, so at ordinary tolerances Hairer's value for costly
 /// Jacobians (0.1) pays: 20 % fewer instructions on the benchmark cases at rtol 1e-5. Below
@@ -121,8 +118,10 @@ pub struct Radau5 {
     /// [`jacobian_reuse_threshold`] of the current integration.
     reuse_threshold: f64,
     y: Vec<f64>,
-    /// f(x, y) at the start of the step.
+    /// f(x, y) at the start of the step, evaluated or (`y0_evaluated` false) the slope of the
+    /// last step's collocation polynomial at its end.
     y0: Vec<f64>,
+    y0_evaluated: bool,
     z1: Vec<f64>,
     z2: Vec<f64>,
     z3: Vec<f64>,
@@ -170,6 +169,7 @@ impl Radau5 {
             reuse_threshold: 0.001,
             y: v(),
             y0: v(),
+            y0_evaluated: false,
             z1: v(),
             z2: v(),
             z3: v(),
@@ -440,6 +440,20 @@ impl Radau5 {
         }
     }
 
+    /// f at the end of the accepted step of length h without a new evaluation: the end point
+    /// is a collocation point, so the polynomial's slope there is f(y) up to the Newton
+    /// iteration's remaining error (docs/decisions.md).
+    fn end_slope(&mut self, h: f64) {
+        let n = self.n;
+        let (k1, k2, k3) = (&self.cont1[..n], &self.cont2[..n], &self.cont3[..n]);
+        let y0 = &mut self.y0[..n];
+        let r = 1.0 / h;
+        for i in 0..n {
+            y0[i] = r * (k1[i] - C2M1 * (k2[i] - C1M1 * k3[i]));
+        }
+        self.y0_evaluated = false;
+    }
+
     /// Dense output at t of the step that ended at x with length hold.
     fn dense(&mut self, t: f64, x: f64, hold: f64) {
         let s = (t - x) / hold;
@@ -494,6 +508,7 @@ impl Integrator for Radau5 {
         self.update_scal(atol, rtol);
         sys.rhs(x, &self.y, &mut self.y0);
         st.rhs_evals += 1;
+        self.y0_evaluated = true;
         if !all_finite(&self.y0) {
             return Err(failure(x, &self.y, IntegrationFailure::NonFiniteState));
         }
@@ -524,6 +539,15 @@ impl Integrator for Radau5 {
                 return Err(failure(x, &self.y, why));
             }
             if next == Next::Jacobian {
+                // The finite-difference columns need f(x, y) itself, not the slope.
+                if !self.y0_evaluated {
+                    sys.rhs(x, &self.y, &mut self.y0);
+                    st.rhs_evals += 1;
+                    self.y0_evaluated = true;
+                    if !all_finite(&self.y0) {
+                        return Err(failure(x, &self.y, IntegrationFailure::NonFiniteState));
+                    }
+                }
                 if !self.jacobian(sys, x, &mut st) {
                     return Err(failure(x, &self.y, IntegrationFailure::NonFiniteState));
                 }
@@ -648,6 +672,7 @@ impl Integrator for Radau5 {
                 }
             }
             switches.advance();
+            let ended_at_event = at_event;
             at_event = false;
 
             // Accepted.
@@ -685,10 +710,15 @@ impl Integrator for Radau5 {
             caljac = false;
             // After a knot the right-hand side may have a kink: restart the predictor from zero.
             fresh = last && course.is_knot(x);
-            sys.rhs(x, &self.y, &mut self.y0);
-            st.rhs_evals += 1;
-            if !all_finite(&self.y0) {
-                return Err(failure(x, &self.y, IntegrationFailure::NonFiniteState));
+            if fresh || ended_at_event {
+                sys.rhs(x, &self.y, &mut self.y0);
+                st.rhs_evals += 1;
+                self.y0_evaluated = true;
+                if !all_finite(&self.y0) {
+                    return Err(failure(x, &self.y, IntegrationFailure::NonFiniteState));
+                }
+            } else {
+                self.end_slope(hold);
             }
             target = course.target(x);
             hnew = hnew.min(o.h_max);
@@ -716,6 +746,36 @@ impl Integrator for Radau5 {
                     h = hnew;
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stage increments of a cubic u are those of its own collocation polynomial, so the
+    /// slope `end_slope` reads from them is u' at the end of the step.
+    #[test]
+    fn end_slope_is_the_derivative_of_the_collocation_cubic() {
+        let u = |t: f64| 0.3 - 1.2 * t + 2.5 * t * t - 4.0 * t * t * t;
+        let du = |t: f64| -1.2 + 5.0 * t - 12.0 * t * t;
+        for h in [1e-4, 0.01, 0.7] {
+            let mut r = Radau5::new(1);
+            r.y[0] = u(0.0);
+            r.z1[0] = u(C1 * h) - u(0.0);
+            r.z2[0] = u(C2 * h) - u(0.0);
+            r.z3[0] = u(h) - u(0.0);
+            r.accept();
+            r.end_slope(h);
+            assert!((r.y[0] - u(h)).abs() < 1e-14);
+            assert!(
+                (r.y0[0] - du(h)).abs() < 1e-9 * (1.0 + du(h).abs()) / h.min(1.0),
+                "h {h}: {} vs {}",
+                r.y0[0],
+                du(h)
+            );
+            assert!(!r.y0_evaluated);
         }
     }
 }
