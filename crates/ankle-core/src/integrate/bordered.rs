@@ -5,7 +5,7 @@
 //! only to themselves and to the joints. Eliminating the blocks leaves a border Schur
 //! complement, so factor and solve cost O(n) instead of O(n³).
 
-use super::linalg::{lu_factor, lu_solve, LuScalar, Singular};
+use super::linalg::{LuScalar, Singular};
 
 /// Largest border handled (stack scratch in the solve).
 pub const MAX_BORDER: usize = 8;
@@ -46,43 +46,77 @@ impl Structure {
     }
 }
 
-/// Factors of a bordered block-diagonal matrix.
+/// Calls `$self.$method::<NB>($args)` for the run-time border size (0 to [`MAX_BORDER`]), so
+/// every loop over the border has a constant length the compiler unrolls.
+macro_rules! with_border {
+    ($nb:expr, $self:ident . $method:ident ( $($arg:expr),* )) => {
+        match $nb {
+            0 => $self.$method::<0>($($arg),*),
+            1 => $self.$method::<1>($($arg),*),
+            2 => $self.$method::<2>($($arg),*),
+            3 => $self.$method::<3>($($arg),*),
+            4 => $self.$method::<4>($($arg),*),
+            5 => $self.$method::<5>($($arg),*),
+            6 => $self.$method::<6>($($arg),*),
+            7 => $self.$method::<7>($($arg),*),
+            _ => $self.$method::<8>($($arg),*),
+        }
+    };
+}
+
+/// Factors of a bordered block-diagonal matrix `shift·I + B` with B real (the iteration
+/// matrices of Radau5 are γ/h·I − J and (α + iβ)/h·I − J: complex only on the diagonal, so
+/// products with B's entries are real scalings).
 #[derive(Debug, Clone)]
 pub struct BorderedLu<T> {
     n: usize,
     structure: Structure,
-    /// Inverse of each 1×1 block `(i, 1/a_ii)` and each 2×2 block `(i, j, row-major inverse)`,
-    /// kept apart so the solve loops carry no branch.
-    single_inv: Vec<(usize, T)>,
-    pair_inv: Vec<(usize, usize, [T; 4])>,
-    /// Row i of `W = E⁻¹ A[blocks, border]` (rows of border unknowns unused).
-    w: Vec<[T; MAX_BORDER]>,
-    /// The nonzero entries `(i, q, W[i, q])` of W: what the back-substitution reads (the
-    /// ankle's activation rows and the fibre rows' joint-rate columns are zero).
-    w_entries: Vec<(usize, usize, T)>,
-    /// The nonzero entries `(p, i, A[border p, i])` of the border rows outside the border:
-    /// the only ones the Schur complement and the solve need (the joint-angle rows of the
-    /// ankle's matrix have none).
-    coupling: Vec<(usize, usize, T)>,
-    /// LU of the Schur complement (nb × nb) and its pivots.
-    schur: Vec<T>,
-    piv: Vec<usize>,
+    /// The 1×1 blocks `[i, i]` and the 2×2 blocks `[i, j]` of the structure, apart.
+    singles: Vec<usize>,
+    pairs: Vec<[usize; 2]>,
+    /// Inverse of each 1×1 block and each 2×2 block (row-major), in the same order.
+    single_inv: Vec<T>,
+    pair_inv: Vec<[T; 4]>,
+    /// The rows of `W = E⁻¹ B[blocks, border]` that are not all zero, with their unknown (the
+    /// ankle's activation rows are zero): what the back-substitution reads.
+    w_rows: Vec<(usize, [T; MAX_BORDER])>,
+    /// The columns of `B[border, blocks]` that are not all zero, with their unknown (the
+    /// ankle's activation columns are zero).
+    coupling: Vec<(usize, [f64; MAX_BORDER])>,
+    /// LU of the Schur complement (row-major, pivots applied in order) and the inverses of
+    /// its diagonal.
+    schur: [[T; MAX_BORDER]; MAX_BORDER],
+    schur_piv: [usize; MAX_BORDER],
+    schur_diag_inv: [T; MAX_BORDER],
 }
 
 impl<T: LuScalar> BorderedLu<T> {
     pub fn new(n: usize, structure: Structure) -> Self {
-        let nb = structure.border.len();
         let zero = T::from(0.0);
-        let singles = structure.blocks.iter().filter(|b| b[0] == b[1]).count();
+        let singles: Vec<usize> = structure
+            .blocks
+            .iter()
+            .filter(|b| b[0] == b[1])
+            .map(|b| b[0])
+            .collect();
+        let pairs: Vec<[usize; 2]> = structure
+            .blocks
+            .iter()
+            .filter(|b| b[0] != b[1])
+            .copied()
+            .collect();
+        let rows = n - structure.border.len();
         Self {
             n,
-            single_inv: Vec::with_capacity(singles),
-            pair_inv: Vec::with_capacity(structure.blocks.len() - singles),
-            w: vec![[zero; MAX_BORDER]; n],
-            w_entries: Vec::with_capacity(nb * n),
-            coupling: Vec::with_capacity(nb * n),
-            schur: vec![zero; nb * nb],
-            piv: vec![0; nb],
+            single_inv: vec![zero; singles.len()],
+            pair_inv: vec![[zero; 4]; pairs.len()],
+            singles,
+            pairs,
+            w_rows: Vec::with_capacity(rows),
+            coupling: Vec::with_capacity(rows),
+            schur: [[zero; MAX_BORDER]; MAX_BORDER],
+            schur_piv: [0; MAX_BORDER],
+            schur_diag_inv: [zero; MAX_BORDER],
             structure,
         }
     }
@@ -92,121 +126,178 @@ impl<T: LuScalar> BorderedLu<T> {
         &self.structure
     }
 
-    /// Factor the n×n row-major matrix `a`.
-    pub fn factor(&mut self, a: &[T]) -> Result<(), Singular> {
-        let n = self.n;
-        self.factor_entries(|i, j| a[i * n + j])
+    /// Factor `shift·I + B` where `entry(i, j)` is B's entry (i, j); only the entries of the
+    /// structure are read. Allocates nothing.
+    pub fn factor_shifted(
+        &mut self,
+        shift: T,
+        entry: impl Fn(usize, usize) -> f64,
+    ) -> Result<(), Singular> {
+        with_border!(self.structure.border.len(), self.factor_nb(shift, &entry))
     }
 
-    /// Factor the matrix whose entry (i, j) is `entry(i, j)`; only the entries of the
-    /// structure are read. Allocates nothing.
-    pub fn factor_entries(&mut self, entry: impl Fn(usize, usize) -> T) -> Result<(), Singular> {
-        let nb = self.structure.border.len();
-        let border = &self.structure.border;
-        let ok = |v: f64| v > 0.0 && v.is_finite();
-        self.single_inv.clear();
-        self.pair_inv.clear();
-        self.w_entries.clear();
-        // W's zeros are where a block's rows have no border entry (kept out of the solve).
+    // Index loops read as the matrix algebra they are.
+    #[allow(clippy::needless_range_loop)]
+    fn factor_nb<const NB: usize>(
+        &mut self,
+        shift: T,
+        entry: &impl Fn(usize, usize) -> f64,
+    ) -> Result<(), Singular> {
         let zero = T::from(0.0);
-        for &[i, j] in &self.structure.blocks {
-            if i == j {
-                let e = entry(i, i);
-                if !ok(e.magnitude()) {
-                    return Err(Singular { column: i });
-                }
-                let inv = T::from(1.0) / e;
-                self.single_inv.push((i, inv));
-                for (c, &col) in border.iter().enumerate() {
-                    let x = entry(i, col);
-                    if x.is_zero() {
-                        self.w[i][c] = zero;
-                    } else {
-                        let v = inv * x;
-                        self.w[i][c] = v;
-                        self.w_entries.push((i, c, v));
-                    }
-                }
-            } else {
-                let (p, q, r, s) = (entry(i, i), entry(i, j), entry(j, i), entry(j, j));
-                let det = p * s - q * r;
-                if !ok(det.magnitude()) {
-                    return Err(Singular { column: i });
-                }
-                let d = T::from(1.0) / det;
-                let m = [s * d, -(q * d), -(r * d), p * d];
-                self.pair_inv.push((i, j, m));
-                // Row j of the inverse is zero in column i when a_ji = 0 (the ankle's
-                // activation rows): then w_j is zero wherever a_j,col is.
-                let lower = !r.is_zero();
-                for (c, &col) in border.iter().enumerate() {
-                    let (x, y) = (entry(i, col), entry(j, col));
-                    if x.is_zero() && y.is_zero() {
-                        self.w[i][c] = zero;
-                        self.w[j][c] = zero;
-                        continue;
-                    }
-                    let (wi, wj) = (m[0] * x + m[1] * y, m[2] * x + m[3] * y);
-                    self.w[i][c] = wi;
-                    self.w[j][c] = wj;
-                    self.w_entries.push((i, c, wi));
-                    if lower || !y.is_zero() {
-                        self.w_entries.push((j, c, wj));
-                    }
-                }
-            }
-        }
-        self.coupling.clear();
+        let ok = |v: T| {
+            let m = v.magnitude();
+            m > 0.0 && m.is_finite()
+        };
+        let border: [usize; NB] = std::array::from_fn(|p| self.structure.border[p]);
+        let mut s = [[zero; NB]; NB];
         for (p, &row) in border.iter().enumerate() {
-            for &[i, j] in &self.structure.blocks {
-                for idx in [i, j].into_iter().take(if i == j { 1 } else { 2 }) {
-                    let v = entry(row, idx);
-                    if !v.is_zero() {
-                        self.coupling.push((p, idx, v));
-                    }
+            for (q, &col) in border.iter().enumerate() {
+                s[p][q] = T::from(entry(row, col));
+            }
+            s[p][p] = s[p][p] + shift;
+        }
+        self.w_rows.clear();
+        self.coupling.clear();
+        for (k, &i) in self.singles.iter().enumerate() {
+            let e = shift + T::from(entry(i, i));
+            if !ok(e) {
+                return Err(Singular { column: i });
+            }
+            let inv = T::from(1.0) / e;
+            self.single_inv[k] = inv;
+            let w: [T; NB] = std::array::from_fn(|c| inv.scale(entry(i, border[c])));
+            let col: [f64; NB] = std::array::from_fn(|p| entry(border[p], i));
+            eliminate(&mut self.w_rows, &mut self.coupling, &mut s, i, &w, &col);
+        }
+        for (k, &[i, j]) in self.pairs.iter().enumerate() {
+            let (q, r) = (entry(i, j), entry(j, i));
+            let (p, t) = (shift + T::from(entry(i, i)), shift + T::from(entry(j, j)));
+            let det = p * t - T::from(q * r);
+            if !ok(det) {
+                return Err(Singular { column: i });
+            }
+            let d = T::from(1.0) / det;
+            let m = [t * d, -d.scale(q), -d.scale(r), p * d];
+            self.pair_inv[k] = m;
+            let (bi, bj): ([f64; NB], [f64; NB]) = (
+                std::array::from_fn(|c| entry(i, border[c])),
+                std::array::from_fn(|c| entry(j, border[c])),
+            );
+            let wi: [T; NB] = std::array::from_fn(|c| m[0].scale(bi[c]) + m[1].scale(bj[c]));
+            let wj: [T; NB] = std::array::from_fn(|c| m[2].scale(bi[c]) + m[3].scale(bj[c]));
+            let ci: [f64; NB] = std::array::from_fn(|p| entry(border[p], i));
+            let cj: [f64; NB] = std::array::from_fn(|p| entry(border[p], j));
+            eliminate(&mut self.w_rows, &mut self.coupling, &mut s, i, &wi, &ci);
+            eliminate(&mut self.w_rows, &mut self.coupling, &mut s, j, &wj, &cj);
+        }
+        // LU of S with partial pivoting (rows swapped in place, pivots kept in order).
+        for k in 0..NB {
+            let mut piv = k;
+            for i in k + 1..NB {
+                if s[i][k].magnitude() > s[piv][k].magnitude() {
+                    piv = i;
                 }
             }
-            for (q, &col) in border.iter().enumerate() {
-                self.schur[p * nb + q] = entry(row, col);
+            if !ok(s[piv][k]) {
+                return Err(Singular { column: border[k] });
+            }
+            s.swap(k, piv);
+            self.schur_piv[k] = piv;
+            let inv = T::from(1.0) / s[k][k];
+            self.schur_diag_inv[k] = inv;
+            for i in k + 1..NB {
+                let l = s[i][k] * inv;
+                s[i][k] = l;
+                for j in k + 1..NB {
+                    s[i][j] = s[i][j] - l * s[k][j];
+                }
             }
         }
-        for &(p, i, v) in &self.coupling {
-            let row = &mut self.schur[p * nb..(p + 1) * nb];
-            for (s, w) in row.iter_mut().zip(&self.w[i]) {
-                *s = *s - v * *w;
-            }
+        for p in 0..NB {
+            self.schur[p][..NB].copy_from_slice(&s[p]);
         }
-        lu_factor(&mut self.schur, &mut self.piv, nb)
+        Ok(())
     }
 
     /// Solve A x = b in place.
     pub fn solve_in_place(&self, b: &mut [T]) {
-        let nb = self.structure.border.len();
-        let zero = T::from(0.0);
+        assert_eq!(b.len(), self.n, "BorderedLu::solve_in_place: rhs length");
+        with_border!(self.structure.border.len(), self.solve_nb(b))
+    }
+
+    #[allow(clippy::needless_range_loop)]
+    fn solve_nb<const NB: usize>(&self, b: &mut [T]) {
         // y = E⁻¹ b on the blocks.
-        for &(i, inv) in &self.single_inv {
+        for (&i, &inv) in self.singles.iter().zip(&self.single_inv) {
             b[i] = inv * b[i];
         }
-        for &(i, j, m) in &self.pair_inv {
+        for (&[i, j], m) in self.pairs.iter().zip(&self.pair_inv) {
             let (x, y) = (b[i], b[j]);
             b[i] = m[0] * x + m[1] * y;
             b[j] = m[2] * x + m[3] * y;
         }
-        // Border: S x_B = b_B − A[B, blocks] y.
-        let mut r = [zero; MAX_BORDER];
-        for (p, &row) in self.structure.border.iter().enumerate() {
-            r[p] = b[row];
+        // Border: S x_B = b_B − B[B, blocks] y.
+        let border = &self.structure.border[..NB];
+        let mut r: [T; NB] = std::array::from_fn(|p| b[border[p]]);
+        for (i, col) in &self.coupling {
+            let y = b[*i];
+            for p in 0..NB {
+                r[p] = r[p] - y.scale(col[p]);
+            }
         }
-        for &(p, i, v) in &self.coupling {
-            r[p] = r[p] - v * b[i];
+        for k in 0..NB {
+            r.swap(k, self.schur_piv[k]);
         }
-        lu_solve(&self.schur, &self.piv, nb, &mut r[..nb]);
-        for (p, &row) in self.structure.border.iter().enumerate() {
-            b[row] = r[p];
+        for i in 1..NB {
+            for j in 0..i {
+                r[i] = r[i] - self.schur[i][j] * r[j];
+            }
+        }
+        for i in (0..NB).rev() {
+            let mut v = r[i];
+            for j in i + 1..NB {
+                v = v - self.schur[i][j] * r[j];
+            }
+            r[i] = v * self.schur_diag_inv[i];
+        }
+        for p in 0..NB {
+            b[border[p]] = r[p];
         }
         // Back-substitute the blocks: x = y − W x_B.
-        for &(i, q, v) in &self.w_entries {
-            b[i] = b[i] - v * r[q];
+        for (i, w) in &self.w_rows {
+            let mut v = b[*i];
+            for q in 0..NB {
+                v = v - w[q] * r[q];
+            }
+            b[*i] = v;
+        }
+    }
+}
+
+/// Keeps block unknown i's W row and coupling column where they are not all zero, and takes
+/// their product out of the Schur complement: S −= column ⊗ row.
+#[inline(always)]
+fn eliminate<T: LuScalar, const NB: usize>(
+    w_rows: &mut Vec<(usize, [T; MAX_BORDER])>,
+    coupling: &mut Vec<(usize, [f64; MAX_BORDER])>,
+    s: &mut [[T; NB]; NB],
+    i: usize,
+    w: &[T; NB],
+    col: &[f64; NB],
+) {
+    if !w.iter().all(|v| v.is_zero()) {
+        let mut row = [T::from(0.0); MAX_BORDER];
+        row[..NB].copy_from_slice(w);
+        w_rows.push((i, row));
+    }
+    if col.iter().any(|&v| v != 0.0) {
+        let mut c = [0.0; MAX_BORDER];
+        c[..NB].copy_from_slice(col);
+        coupling.push((i, c));
+        for p in 0..NB {
+            for q in 0..NB {
+                s[p][q] = s[p][q] - w[q].scale(col[p]);
+            }
         }
     }
 }
@@ -256,7 +347,7 @@ mod tests {
             let n = 7;
             let flat: Vec<f64> = (0..n * n).map(|k| m[(k / n, k % n)]).collect();
             let mut lu = BorderedLu::new(n, s.clone());
-            lu.factor(&flat).unwrap();
+            lu.factor_shifted(0.0, |i, j| flat[i * n + j]).unwrap();
             let mut dense = RealLu::new(n);
             dense.factor(&m).unwrap();
             let b: Vec<f64> = (0..n).map(|i| i as f64 - 2.0).collect();
@@ -280,7 +371,7 @@ mod tests {
                 })
                 .collect();
             let mut clu = BorderedLu::new(n, s);
-            clu.factor(&cflat).unwrap();
+            clu.factor_shifted(shift, |i, j| -flat[i * n + j]).unwrap();
             let mut cb: Vec<Complex<f64>> = b.iter().map(|v| Complex::new(*v, 1.0)).collect();
             let orig = cb.clone();
             clu.solve_in_place(&mut cb);
@@ -315,7 +406,7 @@ mod tests {
             }
             let flat: Vec<f64> = (0..n * n).map(|k| m[(k / n, k % n)]).collect();
             let mut lu = BorderedLu::new(n, s);
-            lu.factor(&flat).unwrap();
+            lu.factor_shifted(0.0, |i, j| flat[i * n + j]).unwrap();
             let mut dense = RealLu::new(n);
             dense.factor(&m).unwrap();
             let b: Vec<f64> = (0..n).map(|i| 1.0 + i as f64 * 0.5).collect();
@@ -341,7 +432,7 @@ mod tests {
                  0.0, 4.0, 0.0,
                  -1.0, 0.0, 3.0];
         let mut lu = BorderedLu::new(3, s);
-        lu.factor(&a).unwrap();
+        lu.factor_shifted(0.0, |i, j| a[i * 3 + j]).unwrap();
         let mut x = [1.0, 2.0, 3.0];
         lu.solve_in_place(&mut x);
         for i in 0..3 {

@@ -20,6 +20,8 @@ pub trait LuScalar:
     fn magnitude(self) -> f64;
     /// Exactly zero (a structural zero of a sparse matrix).
     fn is_zero(self) -> bool;
+    /// Times a real number (two multiplications for a complex, not a full product).
+    fn scale(self, r: f64) -> Self;
 }
 
 impl LuScalar for f64 {
@@ -29,6 +31,9 @@ impl LuScalar for f64 {
     fn is_zero(self) -> bool {
         self == 0.0
     }
+    fn scale(self, r: f64) -> Self {
+        self * r
+    }
 }
 
 impl LuScalar for Complex<f64> {
@@ -37,6 +42,9 @@ impl LuScalar for Complex<f64> {
     }
     fn is_zero(self) -> bool {
         self.re == 0.0 && self.im == 0.0
+    }
+    fn scale(self, r: f64) -> Self {
+        Complex::new(self.re * r, self.im * r)
     }
 }
 
@@ -61,8 +69,10 @@ pub struct Lu<T> {
     a: Vec<T>,
     piv: Vec<usize>,
     ok: bool,
-    /// When the system promises a bordered block-diagonal pattern, factor that way instead.
+    /// When the system promises a bordered block-diagonal pattern, `factor_shifted` factors
+    /// that way instead; `in_bordered` says which factors are current.
     bordered: Option<super::bordered::BorderedLu<T>>,
+    in_bordered: bool,
 }
 
 pub type RealLu = Lu<f64>;
@@ -77,6 +87,7 @@ impl<T: LuScalar> Lu<T> {
             piv: vec![0; n],
             ok: false,
             bordered: None,
+            in_bordered: false,
         }
     }
 
@@ -96,7 +107,7 @@ impl<T: LuScalar> Lu<T> {
         self.n
     }
 
-    /// Factors a copy of `m` (n×n).
+    /// Factors a copy of `m` (n×n), densely.
     pub fn factor(&mut self, m: &DMatrix<T>) -> Result<(), Singular>
     where
         T: nalgebra::Scalar,
@@ -120,13 +131,11 @@ impl<T: LuScalar> Lu<T> {
         );
         let n = self.n;
         if let Some(b) = &mut self.bordered {
-            // Read the structure's entries straight from the Jacobian.
+            // shift·I − J, the structure's entries read from J's column-major storage.
             self.ok = false;
-            b.factor_entries(|i, j| {
-                let d = if i == j { shift } else { T::from(0.0) };
-                d - T::from(jac[(i, j)])
-            })?;
-            self.ok = true;
+            let j = jac.as_slice();
+            b.factor_shifted(shift, |r, c| -j[r + c * n])?;
+            (self.ok, self.in_bordered) = (true, true);
             return Ok(());
         }
         for i in 0..n {
@@ -138,21 +147,9 @@ impl<T: LuScalar> Lu<T> {
         self.factor_in_place()
     }
 
-    /// The row-major n×n buffer, to be filled before [`Lu::factor_in_place`].
-    pub fn matrix_mut(&mut self) -> &mut [T] {
-        self.ok = false;
-        &mut self.a
-    }
-
-    /// Factors the matrix currently in the buffer (Doolittle, partial pivoting by rows).
-    pub fn factor_in_place(&mut self) -> Result<(), Singular> {
-        if let Some(b) = &mut self.bordered {
-            self.ok = false;
-            b.factor(&self.a)?;
-            self.ok = true;
-            return Ok(());
-        }
-        self.ok = false;
+    /// Factors the matrix in the buffer densely (Doolittle, partial pivoting by rows).
+    fn factor_in_place(&mut self) -> Result<(), Singular> {
+        (self.ok, self.in_bordered) = (false, false);
         lu_factor(&mut self.a, &mut self.piv, self.n)?;
         self.ok = true;
         Ok(())
@@ -163,7 +160,7 @@ impl<T: LuScalar> Lu<T> {
         let n = self.n;
         assert!(self.ok, "Lu::solve_in_place before a successful factor");
         assert_eq!(b.len(), n, "Lu::solve_in_place: rhs length");
-        if let Some(bl) = &self.bordered {
+        if let (true, Some(bl)) = (self.in_bordered, &self.bordered) {
             bl.solve_in_place(b);
             return;
         }
