@@ -222,13 +222,25 @@ impl PathTable {
         reference_point: &Vector3<f64>,
         out: &mut [PathKinematics],
     ) {
+        self.evaluate_with(pose, reference_point, out, true);
+    }
+
+    /// [`Self::evaluate`]; without `moments` the elements' `moment_per_newton` is left
+    /// stale (the state derivative needs only lengths and ∂l/∂q).
+    pub fn evaluate_with(
+        &mut self,
+        pose: &Pose,
+        reference_point: &Vector3<f64>,
+        out: &mut [PathKinematics],
+        moments: bool,
+    ) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2, checked just above.
-            unsafe { self.evaluate_avx2(pose, reference_point, out) };
+            unsafe { self.evaluate_avx2(pose, reference_point, out, moments) };
             return;
         }
-        self.evaluate_portable(pose, reference_point, out);
+        self.evaluate_portable(pose, reference_point, out, moments);
     }
 
     /// [`Self::evaluate`] compiled for AVX2: four segments per instruction.
@@ -242,8 +254,9 @@ impl PathTable {
         pose: &Pose,
         reference_point: &Vector3<f64>,
         out: &mut [PathKinematics],
+        moments: bool,
     ) {
-        self.evaluate_portable(pose, reference_point, out);
+        self.evaluate_portable(pose, reference_point, out, moments);
     }
 
     #[inline(always)]
@@ -252,6 +265,7 @@ impl PathTable {
         pose: &Pose,
         reference_point: &Vector3<f64>,
         out: &mut [PathKinematics],
+        moments: bool,
     ) {
         let r = *reference_point;
         let (ua, us) = (pose.ankle_axis, pose.subtalar_axis);
@@ -277,20 +291,34 @@ impl PathTable {
                 };
             }
         }
+        if moments {
+            self.gather::<true>(out);
+        } else {
+            self.gather::<false>(out);
+        }
+    }
+
+    /// Each element's sums over its segments' results.
+    #[inline(always)]
+    fn gather<const MOMENTS: bool>(&self, out: &mut [PathKinematics]) {
         let res = &self.results;
         for (&(start, end, fixed), o) in self.elements.iter().zip(out.iter_mut()) {
-            let mut k = PathKinematics {
-                length: fixed,
-                ..PathKinematics::default()
-            };
+            let (mut length, mut dl_dq) = (fixed, [0.0; 2]);
+            let mut moment = Vector3::zeros();
             for &(c, l) in &self.members[start..end] {
                 let r = &res[c];
-                k.length += r.length[l];
-                k.dl_dq[0] += r.dl_dqa[l];
-                k.dl_dq[1] += r.dl_dqs[l];
-                k.moment_per_newton += Vector3::new(r.moment[0][l], r.moment[1][l], r.moment[2][l]);
+                length += r.length[l];
+                dl_dq[0] += r.dl_dqa[l];
+                dl_dq[1] += r.dl_dqs[l];
+                if MOMENTS {
+                    moment += Vector3::new(r.moment[0][l], r.moment[1][l], r.moment[2][l]);
+                }
             }
-            *o = k;
+            o.length = length;
+            o.dl_dq = dl_dq;
+            if MOMENTS {
+                o.moment_per_newton = moment;
+            }
         }
     }
 }
@@ -399,7 +427,7 @@ mod tests {
             let (qa, qs) = (-0.8 + 0.033 * k as f64, 0.4 - 0.017 * k as f64);
             let ps = pose(&m, qa, qs);
             table.evaluate(&ps, &m.reference_point, &mut a);
-            table.evaluate_portable(&ps, &m.reference_point, &mut b);
+            table.evaluate_portable(&ps, &m.reference_point, &mut b, true);
             assert_eq!(a, b);
         }
     }

@@ -144,9 +144,10 @@ pub struct AnkleSystem<'a> {
     /// Switching functions ([`Self::switch_values`]), filled on request.
     switch_values: Vec<f64>,
     /// (t, x) of the last evaluation: an integrator asking again (the end of a step, then the
-    /// start of the next) reuses it.
+    /// start of the next) reuses it. `last_complete`: it included the net element moment.
     last_t: f64,
     last_x: Vec<f64>,
+    last_complete: bool,
     /// Scratch for the Jacobian's finite-difference columns.
     scratch_x: Vec<f64>,
     scratch_dx: Vec<f64>,
@@ -158,6 +159,11 @@ impl<'a> AnkleSystem<'a> {
             .muscles
             .iter()
             .map(|m| PreparedMuscle::new(&m.law, &m.params, &model.curves))
+            .collect();
+        let ligaments: Vec<PreparedLigament> = model
+            .ligaments
+            .iter()
+            .map(|l| PreparedLigament::new(&l.params))
             .collect();
         Self {
             model,
@@ -174,14 +180,11 @@ impl<'a> AnkleSystem<'a> {
                     .map(|l| &l.path)
                     .chain(model.muscles.iter().map(|m| &m.path)),
             ),
-            ligaments: model
-                .ligaments
-                .iter()
-                .map(|l| PreparedLigament::new(&l.params))
-                .collect(),
+            ligaments,
             switch_values: vec![0.0; 3 * model.n_ligaments() + 4 * model.n_muscles()],
             last_t: f64::NAN,
             last_x: vec![f64::NAN; StateLayout::of(model).dim()],
+            last_complete: false,
             scratch_x: vec![0.0; StateLayout::of(model).dim()],
             scratch_dx: vec![0.0; StateLayout::of(model).dim()],
         }
@@ -189,13 +192,21 @@ impl<'a> AnkleSystem<'a> {
 
     /// Evaluate every quantity at (t, x); with `dx`, also the state derivative.
     pub fn evaluate(&mut self, t: f64, x: &[f64], dx: Option<&mut [f64]>) {
-        if t != self.last_t || x != self.last_x.as_slice() {
-            self.compute(t, x);
-            self.last_t = t;
-            self.last_x.copy_from_slice(x);
-        }
+        self.evaluate_with(t, x, true);
         if let Some(dx) = dx {
             self.write_derivative(x, dx);
+        }
+    }
+
+    /// [`Self::evaluate`] without the derivative; without `complete` the net element moment
+    /// (and the paths' `moment_per_newton`) may be left stale, as f does not need them.
+    fn evaluate_with(&mut self, t: f64, x: &[f64], complete: bool) {
+        let cached = t == self.last_t && x == self.last_x.as_slice();
+        if !cached || (complete && !self.last_complete) {
+            self.compute(t, x, complete);
+            self.last_t = t;
+            self.last_x.copy_from_slice(x);
+            self.last_complete = complete;
         }
     }
 
@@ -209,7 +220,7 @@ impl<'a> AnkleSystem<'a> {
         &self.switch_values
     }
 
-    fn compute(&mut self, t: f64, x: &[f64]) {
+    fn compute(&mut self, t: f64, x: &[f64], complete: bool) {
         let model = self.model;
         let lay = self.layout;
         let e = &mut self.eval;
@@ -225,7 +236,7 @@ impl<'a> AnkleSystem<'a> {
         let mut mom = Vector3::zeros();
 
         self.paths
-            .evaluate(&e.pose, &model.reference_point, &mut e.paths);
+            .evaluate_with(&e.pose, &model.reference_point, &mut e.paths, complete);
         let (lig_paths, mus_paths) = e.paths.split_at(lay.n_ligaments);
         for (i, (lig, &pk)) in self.ligaments.iter().zip(lig_paths).enumerate() {
             let x1 = x[lay.ligament(i)];
@@ -234,7 +245,9 @@ impl<'a> AnkleSystem<'a> {
             e.ligament_forces[i] = f;
             tau[0] -= f * pk.dl_dq[0];
             tau[1] -= f * pk.dl_dq[1];
-            mom += pk.moment_per_newton * f;
+            if complete {
+                mom += pk.moment_per_newton * f;
+            }
         }
         for (l, pk) in self.mtu_lengths.iter_mut().zip(mus_paths) {
             *l = pk.length;
@@ -252,7 +265,9 @@ impl<'a> AnkleSystem<'a> {
             let f = st.tendon_force;
             tau[0] -= f * pk.dl_dq[0];
             tau[1] -= f * pk.dl_dq[1];
-            mom += pk.moment_per_newton * f;
+            if complete {
+                mom += pk.moment_per_newton * f;
+            }
         }
         e.element_torque = tau;
         e.element_moment = mom;
@@ -333,7 +348,8 @@ impl OdeSystem for AnkleSystem<'_> {
         self.layout.dim()
     }
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
-        self.evaluate(t, y, Some(dy));
+        self.evaluate_with(t, y, false);
+        self.write_derivative(y, dy);
     }
 
     fn n_switches(&self) -> usize {
@@ -341,7 +357,7 @@ impl OdeSystem for AnkleSystem<'_> {
     }
 
     fn switches(&mut self, t: f64, y: &[f64], s: &mut [f64]) {
-        self.evaluate(t, y, None);
+        self.evaluate_with(t, y, false);
         self.fill_switches(y);
         s.copy_from_slice(&self.switch_values);
     }
@@ -385,7 +401,7 @@ impl AnkleSystem<'_> {
         let lay = self.layout;
         let n = lay.dim();
         jac.as_mut_slice().fill(0.0);
-        self.evaluate(t, y, None);
+        self.evaluate_with(t, y, false);
         let e = &self.eval;
         let minv = e.mass_matrix.try_inverse().unwrap_or_else(Matrix2::zeros);
         // q̈ response to a change dF in one element's tension: M⁻¹(−dF ∂l/∂q).
@@ -457,7 +473,7 @@ impl AnkleSystem<'_> {
                 std::mem::take(&mut self.scratch_dx),
             );
             let mut dx = dx;
-            self.evaluate(t, &x, Some(&mut dx));
+            self.rhs(t, &x, &mut dx);
             for r in 0..n {
                 jac[(r, j)] = (dx[r] - f[r]) / h;
             }
