@@ -314,21 +314,24 @@ impl<'a> AnkleSystem<'a> {
     /// The state derivative from the last [`Self::compute`] at state `x`.
     fn write_derivative(&self, x: &[f64], dx: &mut [f64]) {
         let (model, lay, e) = (self.model, self.layout, &self.eval);
-        dx[0] = x[2];
-        dx[1] = x[3];
-        dx[2] = e.qddot[0];
-        dx[3] = e.qddot[1];
-        for i in 0..lay.n_ligaments {
-            dx[lay.ligament(i)] = e.ligament_rates[i];
+        let (nl, nm) = (lay.n_ligaments, lay.n_muscles);
+        // Whole blocks by slices: no per-entry index arithmetic or bounds checks.
+        let (joints, rest) = dx[..lay.dim()].split_at_mut(4);
+        joints.copy_from_slice(&[x[2], x[3], e.qddot[0], e.qddot[1]]);
+        let (ligaments, rest) = rest.split_at_mut(nl);
+        ligaments.copy_from_slice(&e.ligament_rates);
+        let (fibers, activations) = rest.split_at_mut(nm);
+        for (d, st) in fibers.iter_mut().zip(&e.muscles) {
+            *d = st.fiber_velocity;
         }
-        for (m, mus) in model.muscles.iter().enumerate() {
-            dx[lay.fiber(m)] = e.muscles[m].fiber_velocity;
-            dx[lay.activation(m)] = muscle_activation_rate(
-                &mus.law,
-                &mus.params,
-                e.excitation[m],
-                x[lay.activation(m)],
-            );
+        let a0 = lay.activation(0);
+        for (((d, mus), &u), &a) in activations
+            .iter_mut()
+            .zip(&model.muscles)
+            .zip(&e.excitation)
+            .zip(&x[a0..a0 + nm])
+        {
+            *d = muscle_activation_rate(&mus.law, &mus.params, u, a);
         }
     }
 }
