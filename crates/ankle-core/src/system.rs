@@ -151,6 +151,9 @@ pub struct AnkleSystem<'a> {
     /// Scratch for the Jacobian's finite-difference columns.
     scratch_x: Vec<f64>,
     scratch_dx: Vec<f64>,
+    /// Scratch for the fibre-length and activation columns: perturbed states and results.
+    scratch_muscle: Vec<f64>,
+    scratch_states: Vec<MuscleState>,
 }
 
 impl<'a> AnkleSystem<'a> {
@@ -187,6 +190,8 @@ impl<'a> AnkleSystem<'a> {
             last_complete: false,
             scratch_x: vec![0.0; StateLayout::of(model).dim()],
             scratch_dx: vec![0.0; StateLayout::of(model).dim()],
+            scratch_muscle: vec![0.0; model.n_muscles()],
+            scratch_states: vec![MuscleState::default(); model.n_muscles()],
         }
     }
 
@@ -424,13 +429,25 @@ impl AnkleSystem<'_> {
             jac[(3, c)] = dq[1];
             jac[(c, c)] = lig.branch_rate_d_stretch();
         }
-        for (m, mus) in model.muscles.iter().enumerate() {
-            let (cf, ca) = (lay.fiber(m), lay.activation(m));
-            let (l_mt, l_ce, a) = (e.muscle_paths()[m].length, y[cf], y[ca]);
-            let base = &e.muscles[m];
-            let h = (f64::EPSILON * l_ce.abs().max(1e-5)).sqrt();
-            let prep = &self.prepared[m];
-            let up = prep.evaluate(&model.curves, l_mt, l_ce + h, a);
+        // Fibre and activation columns: every muscle perturbed at once (the lane kernel gives
+        // each muscle's own evaluation bit for bit).
+        let (f0, a0, nm) = (lay.fiber(0), lay.activation(0), lay.n_muscles);
+        let step = |v: f64| (f64::EPSILON * v.abs().max(1e-5)).sqrt();
+        for (p, &l) in self.scratch_muscle.iter_mut().zip(&y[f0..f0 + nm]) {
+            *p = l + step(l);
+        }
+        self.muscle_groups.evaluate(
+            &self.prepared,
+            &model.curves,
+            &self.mtu_lengths,
+            &self.scratch_muscle,
+            &y[a0..a0 + nm],
+            &mut self.scratch_states,
+        );
+        for m in 0..nm {
+            let (cf, l_ce) = (lay.fiber(m), y[lay.fiber(m)]);
+            let (base, up) = (&e.muscles[m], &self.scratch_states[m]);
+            let h = (l_ce + step(l_ce)) - l_ce;
             let dq = qdd_of(
                 (up.tendon_force - base.tendon_force) / h,
                 &e.muscle_paths()[m],
@@ -438,8 +455,22 @@ impl AnkleSystem<'_> {
             jac[(2, cf)] = dq[0];
             jac[(3, cf)] = dq[1];
             jac[(cf, cf)] = (up.fiber_velocity - base.fiber_velocity) / h;
-            let ha = (f64::EPSILON * a.abs().max(1e-5)).sqrt();
-            let ua = prep.evaluate(&model.curves, l_mt, l_ce, a + ha);
+        }
+        for (p, &a) in self.scratch_muscle.iter_mut().zip(&y[a0..a0 + nm]) {
+            *p = a + step(a);
+        }
+        self.muscle_groups.evaluate(
+            &self.prepared,
+            &model.curves,
+            &self.mtu_lengths,
+            &y[f0..f0 + nm],
+            &self.scratch_muscle,
+            &mut self.scratch_states,
+        );
+        for (m, mus) in model.muscles.iter().enumerate() {
+            let (cf, ca, a) = (lay.fiber(m), lay.activation(m), y[lay.activation(m)]);
+            let ha = (a + step(a)) - a;
+            let (base, ua) = (&e.muscles[m], &self.scratch_states[m]);
             jac[(cf, ca)] = (ua.fiber_velocity - base.fiber_velocity) / ha;
             jac[(ca, ca)] = muscle_activation_rate_da(&mus.law, &mus.params, e.excitation[m], a);
         }

@@ -134,6 +134,8 @@ pub struct Radau5 {
     cont2: Vec<f64>,
     cont3: Vec<f64>,
     scal: Vec<f64>,
+    /// 1/scal, for the Newton increments' norm (a division per entry and iteration saved).
+    inv_scal: Vec<f64>,
     yout: Vec<f64>,
     cz: Vec<Complex<f64>>,
     jac: DMatrix<f64>,
@@ -181,6 +183,7 @@ impl Radau5 {
             cont2: v(),
             cont3: v(),
             scal: v(),
+            inv_scal: v(),
             yout: v(),
             cz: vec![Complex::new(0.0, 0.0); dim],
             jac: DMatrix::zeros(dim, dim),
@@ -326,10 +329,10 @@ impl Radau5 {
             let mut dyno = 0.0;
             {
                 let (z1, z2, z3) = (&self.z1[..n], &mut self.z2[..n], &mut self.z3[..n]);
-                let (cz, scal) = (&self.cz[..n], &self.scal[..n]);
+                let (cz, inv_scal) = (&self.cz[..n], &self.inv_scal[..n]);
                 for i in 0..n {
                     (z2[i], z3[i]) = (cz[i].re, cz[i].im);
-                    let s = scal[i].recip();
+                    let s = inv_scal[i];
                     dyno += (z1[i] * s).powi(2) + (z2[i] * s).powi(2) + (z3[i] * s).powi(2);
                 }
             }
@@ -464,8 +467,9 @@ impl Radau5 {
     }
 
     fn update_scal(&mut self, atol: f64, rtol: f64) {
-        for (s, y) in self.scal.iter_mut().zip(&self.y) {
+        for ((s, r), y) in self.scal.iter_mut().zip(&mut self.inv_scal).zip(&self.y) {
             *s = atol + rtol * y.abs();
+            *r = s.recip();
         }
     }
 }
