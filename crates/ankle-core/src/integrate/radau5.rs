@@ -143,6 +143,20 @@ pub struct Radau5 {
     e2: ComplexLu,
 }
 
+/// True if every entry is finite: v·0 is 0 for a finite v and NaN otherwise, summed in four
+/// independent lanes so that the pass vectorises (one running sum would not).
+fn finite_sum_is_zero(v: &[f64]) -> bool {
+    let mut acc = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let rest: f64 = chunks.remainder().iter().map(|x| x * 0.0).sum();
+    for c in chunks {
+        for k in 0..4 {
+            acc[k] += c[k] * 0.0;
+        }
+    }
+    acc[0] + acc[1] + acc[2] + acc[3] + rest == 0.0
+}
+
 /// Coefficients (c1, c2, c3) of the collocation polynomial of one component from its stage
 /// increments z: y(x_end + s h) = y_end + s (c1 + (s − C2M1)(c2 + (s − C1M1) c3)).
 #[inline]
@@ -197,8 +211,7 @@ impl Radau5 {
     fn jacobian<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, x: f64, st: &mut Stats) -> bool {
         st.jacobian_evals += 1;
         if sys.jacobian(x, &self.y, &self.y0, &mut self.jac) {
-            // v·0 is 0 for a finite v and NaN otherwise: one vectorisable pass.
-            return self.jac.as_slice().iter().fold(0.0, |a, v| a + v * 0.0) == 0.0;
+            return finite_sum_is_zero(self.jac.as_slice());
         }
         for j in 0..self.n {
             let ysafe = self.y[j];
@@ -258,13 +271,10 @@ impl Radau5 {
         }
     }
 
-    /// One evaluation of the three stages at y + z_k; the values overwrite z_k.
-    fn eval_stages<S: OdeSystem + ?Sized>(
-        &mut self,
-        sys: &mut S,
-        t: [f64; 3],
-        st: &mut Stats,
-    ) -> bool {
+    /// One evaluation of the three stages at y + z_k; the values overwrite z_k. Non-finite
+    /// values are not checked here: they reach the Newton increment's norm (`dyno`), which
+    /// is checked once per iteration.
+    fn eval_stages<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t: [f64; 3], st: &mut Stats) {
         for (k, tk) in t.into_iter().enumerate() {
             let z = match k {
                 0 => &mut self.z1,
@@ -276,11 +286,7 @@ impl Radau5 {
             }
             sys.rhs(tk, &self.tmp, z);
             st.rhs_evals += 1;
-            if !all_finite(z) {
-                return false;
-            }
         }
-        true
     }
 
     /// Simplified Newton iteration for the stage increments z (Hairer's loop at label 40).
@@ -305,9 +311,7 @@ impl Radau5 {
             if *newt >= NIT {
                 return Newton::Diverged;
             }
-            if !self.eval_stages(sys, times, st) {
-                return Newton::NonFinite;
-            }
+            self.eval_stages(sys, times, st);
             {
                 // Slices of one length: no bounds checks, and the loop vectorises.
                 let (z1, z2, z3) = (&mut self.z1[..n], &self.z2[..n], &self.z3[..n]);
@@ -760,6 +764,25 @@ mod tests {
 
     /// The stage increments of a cubic u are those of its own collocation polynomial, so the
     /// slope `end_slope` reads from them is u' at the end of the step.
+    #[test]
+    fn finite_check_sees_every_entry() {
+        for n in [0usize, 1, 5, 8, 1600, 1603] {
+            let mut v: Vec<f64> = (0..n).map(|i| i as f64 * 1e300).collect();
+            assert!(finite_sum_is_zero(&v));
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                for at in [0, n / 2, n.saturating_sub(1)] {
+                    if n == 0 {
+                        continue;
+                    }
+                    let keep = v[at];
+                    v[at] = bad;
+                    assert!(!finite_sum_is_zero(&v), "n {n}, {bad} at {at}");
+                    v[at] = keep;
+                }
+            }
+        }
+    }
+
     #[test]
     fn end_slope_is_the_derivative_of_the_collocation_cubic() {
         let u = |t: f64| 0.3 - 1.2 * t + 2.5 * t * t - 4.0 * t * t * t;
