@@ -243,11 +243,18 @@ impl<'a> AnkleSystem<'a> {
         self.paths
             .evaluate_with(&e.pose, &model.reference_point, &mut e.paths, complete);
         let (lig_paths, mus_paths) = e.paths.split_at(lay.n_ligaments);
-        for (i, (lig, &pk)) in self.ligaments.iter().zip(lig_paths).enumerate() {
-            let x1 = x[lay.ligament(i)];
+        let l0 = lay.ligament(0);
+        for ((((lig, pk), &x1), force), rate) in self
+            .ligaments
+            .iter()
+            .zip(lig_paths)
+            .zip(&x[l0..l0 + lay.n_ligaments])
+            .zip(e.ligament_forces.iter_mut())
+            .zip(e.ligament_rates.iter_mut())
+        {
             let f = lig.force(pk.length, x1);
-            e.ligament_rates[i] = lig.branch_rate(pk.lengthening_speed(qdot), x1);
-            e.ligament_forces[i] = f;
+            *rate = lig.branch_rate(pk.lengthening_speed(qdot), x1);
+            *force = f;
             tau[0] -= f * pk.dl_dq[0];
             tau[1] -= f * pk.dl_dq[1];
             if complete {
