@@ -144,6 +144,16 @@ struct ChunkResults {
     moment: [Lane; 3],
 }
 
+/// Every segment's results, flat: segment `chunk · LANES + lane`, then one zero slot (the
+/// crossing of an element that crosses no joint).
+#[derive(Debug, Clone, PartialEq, Default)]
+struct SegmentResults {
+    length: Vec<f64>,
+    dl_dqa: Vec<f64>,
+    dl_dqs: Vec<f64>,
+    moment: [Vec<f64>; 3],
+}
+
 /// Every element's joint-crossing segments in one table, for the right-hand side.
 ///
 /// Gives the same [`PathKinematics`] as [`evaluate`] with less work per segment: with `d` the
@@ -154,12 +164,13 @@ struct ChunkResults {
 #[derive(Debug, Clone, PartialEq)]
 pub struct PathTable {
     groups: [SpanGroup; 3],
-    /// Results of every chunk, group after group.
-    results: Vec<ChunkResults>,
-    /// Per element: its crossings' (chunk, lane) `members[start..end]` in the results and its
-    /// constant same-body length.
-    elements: Vec<(usize, usize, f64)>,
-    members: Vec<(usize, usize)>,
+    results: SegmentResults,
+    /// Per element: its constant same-body length and its first crossing's segment (the
+    /// zero slot if it has none); then `(element, segment)` of every further crossing, in
+    /// order, so the sums run in the order of the path.
+    fixed: Vec<f64>,
+    first: Vec<usize>,
+    further: Vec<(usize, usize)>,
 }
 
 impl PathTable {
@@ -186,31 +197,37 @@ impl PathTable {
         }
         let chunks = groups.each_ref().map(|g| g.chunks.len());
         let offsets = [0, chunks[0], chunks[0] + chunks[1]];
-        let (mut elements, mut members) = (Vec::new(), Vec::new());
-        for (element, &length) in fixed.iter().enumerate() {
-            let start = members.len();
-            members.extend(
-                placed
-                    .iter()
-                    .filter(|c| c.0 == element)
-                    .map(|&(_, g, i)| (offsets[g] + i / LANES, i % LANES)),
-            );
-            elements.push((start, members.len(), length));
+        let slots = chunks.iter().sum::<usize>() * LANES;
+        let (mut first, mut further) = (Vec::new(), Vec::new());
+        for element in 0..fixed.len() {
+            let mut segments = placed
+                .iter()
+                .filter(|c| c.0 == element)
+                .map(|&(_, g, i)| offsets[g] * LANES + i);
+            first.push(segments.next().unwrap_or(slots));
+            further.extend(segments.map(|k| (element, k)));
         }
+        let zeros = || vec![0.0; slots + 1];
         Self {
             groups,
-            results: vec![ChunkResults::default(); chunks.iter().sum()],
-            elements,
-            members,
+            results: SegmentResults {
+                length: zeros(),
+                dl_dqa: zeros(),
+                dl_dqs: zeros(),
+                moment: [zeros(), zeros(), zeros()],
+            },
+            fixed,
+            first,
+            further,
         }
     }
 
     pub fn len(&self) -> usize {
-        self.elements.len()
+        self.fixed.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.elements.is_empty()
+        self.fixed.is_empty()
     }
 
     /// Kinematics of every element at `pose` about `reference_point`, into `out` (one per
@@ -278,17 +295,32 @@ impl PathTable {
         };
         let talus = Rigid::of(&pose.talus);
         let foot = Rigid::of(&pose.foot);
-        let mut results = self.results.iter_mut();
+        let res = &mut self.results;
+        let [mx, my, mz] = &mut res.moment;
+        let mut slots = res
+            .length
+            .chunks_exact_mut(LANES)
+            .zip(res.dl_dqa.chunks_exact_mut(LANES))
+            .zip(res.dl_dqs.chunks_exact_mut(LANES))
+            .zip(mx.chunks_exact_mut(LANES))
+            .zip(my.chunks_exact_mut(LANES))
+            .zip(mz.chunks_exact_mut(LANES));
         for (span, g) in [Span::TibiaTalus, Span::TibiaFoot, Span::TalusFoot]
             .into_iter()
             .zip(&self.groups)
         {
-            for (c, out) in g.chunks.iter().zip(results.by_ref()) {
-                *out = match span {
+            for (c, (((((l, a), s), m0), m1), m2)) in g.chunks.iter().zip(slots.by_ref()) {
+                let r = match span {
                     Span::TibiaTalus => span_kernel::<false, true, false>(c, &talus, &talus, &axes),
                     Span::TibiaFoot => span_kernel::<false, true, true>(c, &foot, &foot, &axes),
                     Span::TalusFoot => span_kernel::<true, false, true>(c, &talus, &foot, &axes),
                 };
+                l.copy_from_slice(&r.length);
+                a.copy_from_slice(&r.dl_dqa);
+                s.copy_from_slice(&r.dl_dqs);
+                m0.copy_from_slice(&r.moment[0]);
+                m1.copy_from_slice(&r.moment[1]);
+                m2.copy_from_slice(&r.moment[2]);
             }
         }
         if moments {
@@ -298,26 +330,29 @@ impl PathTable {
         }
     }
 
-    /// Each element's sums over its segments' results.
+    /// Each element's sums over its segments' results, in path order (first crossing, then
+    /// the further ones).
     #[inline(always)]
     fn gather<const MOMENTS: bool>(&self, out: &mut [PathKinematics]) {
-        let res = &self.results;
-        for (&(start, end, fixed), o) in self.elements.iter().zip(out.iter_mut()) {
-            let (mut length, mut dl_dq) = (fixed, [0.0; 2]);
-            let mut moment = Vector3::zeros();
-            for &(c, l) in &self.members[start..end] {
-                let r = &res[c];
-                length += r.length[l];
-                dl_dq[0] += r.dl_dqa[l];
-                dl_dq[1] += r.dl_dqs[l];
-                if MOMENTS {
-                    moment += Vector3::new(r.moment[0][l], r.moment[1][l], r.moment[2][l]);
-                }
-            }
-            o.length = length;
-            o.dl_dq = dl_dq;
+        let r = &self.results;
+        // One length for all, so one bounds check serves every field.
+        let n = r.length.len();
+        let (len, da, ds) = (&r.length[..n], &r.dl_dqa[..n], &r.dl_dqs[..n]);
+        let m = [&r.moment[0][..n], &r.moment[1][..n], &r.moment[2][..n]];
+        for ((o, &k), &fixed) in out.iter_mut().zip(&self.first).zip(&self.fixed) {
+            o.length = fixed + len[k];
+            o.dl_dq = [0.0 + da[k], 0.0 + ds[k]];
             if MOMENTS {
-                o.moment_per_newton = moment;
+                o.moment_per_newton = Vector3::new(0.0 + m[0][k], 0.0 + m[1][k], 0.0 + m[2][k]);
+            }
+        }
+        for &(e, k) in &self.further {
+            let o = &mut out[e];
+            o.length += len[k];
+            o.dl_dq[0] += da[k];
+            o.dl_dq[1] += ds[k];
+            if MOMENTS {
+                o.moment_per_newton += Vector3::new(m[0][k], m[1][k], m[2][k]);
             }
         }
     }
