@@ -161,10 +161,16 @@ fn finite_sum_is_zero(v: &[f64]) -> bool {
 /// increments z: y(x_end + s h) = y_end + s (c1 + (s − C2M1)(c2 + (s − C1M1) c3)).
 #[inline]
 fn collocation(z1: f64, z2: f64, z3: f64) -> [f64; 3] {
-    let c1 = (z2 - z3) / C2M1;
-    let ak = (z1 - z2) / C1MC2;
-    let acont3 = (ak - z1 / C1) / C2;
-    let c2 = (ak - c1) / C1M1;
+    // Reciprocals of the node constants: multiplications instead of five divisions.
+    const R_C2M1: f64 = 1.0 / C2M1;
+    const R_C1MC2: f64 = 1.0 / C1MC2;
+    const R_C1: f64 = 1.0 / C1;
+    const R_C2: f64 = 1.0 / C2;
+    const R_C1M1: f64 = 1.0 / C1M1;
+    let c1 = (z2 - z3) * R_C2M1;
+    let ak = (z1 - z2) * R_C1MC2;
+    let acont3 = (ak - z1 * R_C1) * R_C2;
+    let c2 = (ak - c1) * R_C1M1;
     [c1, c2, c2 - acont3]
 }
 
