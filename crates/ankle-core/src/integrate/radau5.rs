@@ -430,8 +430,8 @@ impl Radau5 {
         let s: f64 = self
             .tmp
             .iter()
-            .zip(&self.scal)
-            .map(|(e, s)| (e / s).powi(2))
+            .zip(&self.inv_scal)
+            .map(|(e, r)| (e * r).powi(2))
             .sum();
         (s / self.n.max(1) as f64).sqrt().max(1e-10)
     }
