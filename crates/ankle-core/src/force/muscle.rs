@@ -417,8 +417,13 @@ impl VelocityInverse {
             let b = af * (k + c) + target;
             let d = af * h_at_zero;
             let root = (b * b + 4.0 * c * d).sqrt();
-            let (s1, s2) = (-2.0 * d / (b + root), (b - root) / (2.0 * c));
-            let short = if b >= 0.0 { s1 } else { s2 }.clamp(-1.0, 0.0);
+            // The form picked before the one division (divisions are the kernel's slowest step).
+            let (num, den) = if b >= 0.0 {
+                (-2.0 * d, b + root)
+            } else {
+                (b - root, 2.0 * c)
+            };
+            let short = (num / den).clamp(-1.0, 0.0);
             // Root at ṽ ≤ −1 on the linear guard of f_v (when h(−1) ≥ 0).
             let guard = (target - k * guard_slope) / (k * guard_slope + c);
             // Lengthening (h(0) < 0): k (1+αṽ) + (c ṽ − target)(1+βṽ) = 0, i.e.
@@ -426,8 +431,12 @@ impl VelocityInverse {
             let bl = k * alpha + c - target * beta;
             let e = -h_at_zero;
             let root_l = (bl * bl + 4.0 * c * beta * e).sqrt();
-            let (l1, l2) = (2.0 * e / (bl + root_l), (root_l - bl) / (2.0 * c * beta));
-            let long = if bl > 0.0 { l1 } else { l2 };
+            let (num, den) = if bl > 0.0 {
+                (2.0 * e, bl + root_l)
+            } else {
+                (root_l - bl, 2.0 * c * beta)
+            };
+            let long = num / den;
             let long = if long < 0.0 { 0.0 } else { long };
             let shortening = if -c - target >= 0.0 { guard } else { short };
             let v = if h_at_zero > 0.0 { shortening } else { long };
@@ -445,11 +454,15 @@ impl VelocityInverse {
         let mut out = [0.0; L];
         for i in 0..L {
             let v = v[i];
-            let lengthening = (1.0 + alpha * v) / (1.0 + beta * v);
-            let shortening = af * (1.0 + v) / (af - v);
+            // Lengthening (1 + αṽ)/(1 + βṽ) or shortening a_f (1 + ṽ)/(a_f − ṽ): one division.
+            let (num, den) = if v > 0.0 {
+                (1.0 + alpha * v, 1.0 + beta * v)
+            } else {
+                (af * (1.0 + v), af - v)
+            };
+            let ratio = num / den;
             let guard = slope * (1.0 + v);
-            let below = if v >= -1.0 { shortening } else { guard };
-            out[i] = if v > 0.0 { lengthening } else { below };
+            out[i] = if v > 0.0 || v >= -1.0 { ratio } else { guard };
         }
         out
     }
