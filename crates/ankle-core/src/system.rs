@@ -163,11 +163,6 @@ impl<'a> AnkleSystem<'a> {
             .iter()
             .map(|m| PreparedMuscle::new(&m.law, &m.params, &model.curves))
             .collect();
-        let ligaments: Vec<PreparedLigament> = model
-            .ligaments
-            .iter()
-            .map(|l| PreparedLigament::new(&l.params))
-            .collect();
         Self {
             model,
             inputs,
@@ -183,7 +178,11 @@ impl<'a> AnkleSystem<'a> {
                     .map(|l| &l.path)
                     .chain(model.muscles.iter().map(|m| &m.path)),
             ),
-            ligaments,
+            ligaments: model
+                .ligaments
+                .iter()
+                .map(|l| PreparedLigament::new(&l.params))
+                .collect(),
             switch_values: vec![0.0; 3 * model.n_ligaments() + 4 * model.n_muscles()],
             last_t: f64::NAN,
             last_x: vec![f64::NAN; StateLayout::of(model).dim()],
@@ -452,9 +451,10 @@ impl AnkleSystem<'_> {
             &mut self.scratch_states,
         );
         for m in 0..nm {
-            let (cf, l_ce) = (lay.fiber(m), y[lay.fiber(m)]);
+            let cf = lay.fiber(m);
             let (base, up) = (&e.muscles[m], &self.scratch_states[m]);
-            let h = (l_ce + step(l_ce)) - l_ce;
+            // The step actually taken (the perturbed value as stored, minus the state).
+            let h = self.scratch_muscle[m] - y[cf];
             let dq = qdd_of(
                 (up.tendon_force - base.tendon_force) / h,
                 &e.muscle_paths()[m],
@@ -476,7 +476,7 @@ impl AnkleSystem<'_> {
         );
         for (m, mus) in model.muscles.iter().enumerate() {
             let (cf, ca, a) = (lay.fiber(m), lay.activation(m), y[lay.activation(m)]);
-            let ha = (a + step(a)) - a;
+            let ha = self.scratch_muscle[m] - a;
             let (base, ua) = (&e.muscles[m], &self.scratch_states[m]);
             jac[(cf, ca)] = (ua.fiber_velocity - base.fiber_velocity) / ha;
             jac[(ca, ca)] = muscle_activation_rate_da(&mus.law, &mus.params, e.excitation[m], a);

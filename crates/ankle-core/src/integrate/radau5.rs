@@ -134,7 +134,7 @@ pub struct Radau5 {
     cont2: Vec<f64>,
     cont3: Vec<f64>,
     scal: Vec<f64>,
-    /// 1/scal, for the Newton increments' norm (a division per entry and iteration saved).
+    /// 1/scal, for the Newton increments' and the error estimate's norms (no division per entry).
     inv_scal: Vec<f64>,
     yout: Vec<f64>,
     cz: Vec<Complex<f64>>,
@@ -453,6 +453,23 @@ impl Radau5 {
         }
     }
 
+    /// f(x, y) into y0, evaluated (the start of an integration, after a knot or a kink, before
+    /// a Jacobian).
+    fn evaluate_y0<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        x: f64,
+        st: &mut Stats,
+    ) -> Result<()> {
+        sys.rhs(x, &self.y, &mut self.y0);
+        st.rhs_evals += 1;
+        self.y0_evaluated = true;
+        if !all_finite(&self.y0) {
+            return Err(failure(x, &self.y, IntegrationFailure::NonFiniteState));
+        }
+        Ok(())
+    }
+
     /// f at the end of the accepted step of length h without a new evaluation: the end point
     /// is a collocation point, so the polynomial's slope there is f(y) up to the Newton
     /// iteration's remaining error (docs/decisions.md).
@@ -520,12 +537,7 @@ impl Integrator for Radau5 {
         let cfac = SAFE * (1 + 2 * NIT) as f64;
 
         self.update_scal(atol, rtol);
-        sys.rhs(x, &self.y, &mut self.y0);
-        st.rhs_evals += 1;
-        self.y0_evaluated = true;
-        if !all_finite(&self.y0) {
-            return Err(failure(x, &self.y, IntegrationFailure::NonFiniteState));
-        }
+        self.evaluate_y0(sys, x, &mut st)?;
         let mut target = course.target(x);
         let (mut h, mut last) = fit_step(x, o.h_init.unwrap_or(1e-6).max(o.h_min), o.h_max, target);
         let mut hold = h;
@@ -555,12 +567,7 @@ impl Integrator for Radau5 {
             if next == Next::Jacobian {
                 // The finite-difference columns need f(x, y) itself, not the slope.
                 if !self.y0_evaluated {
-                    sys.rhs(x, &self.y, &mut self.y0);
-                    st.rhs_evals += 1;
-                    self.y0_evaluated = true;
-                    if !all_finite(&self.y0) {
-                        return Err(failure(x, &self.y, IntegrationFailure::NonFiniteState));
-                    }
+                    self.evaluate_y0(sys, x, &mut st)?;
                 }
                 if !self.jacobian(sys, x, &mut st) {
                     return Err(failure(x, &self.y, IntegrationFailure::NonFiniteState));
@@ -725,12 +732,7 @@ impl Integrator for Radau5 {
             // After a knot the right-hand side may have a kink: restart the predictor from zero.
             fresh = last && course.is_knot(x);
             if fresh || ended_at_event {
-                sys.rhs(x, &self.y, &mut self.y0);
-                st.rhs_evals += 1;
-                self.y0_evaluated = true;
-                if !all_finite(&self.y0) {
-                    return Err(failure(x, &self.y, IntegrationFailure::NonFiniteState));
-                }
+                self.evaluate_y0(sys, x, &mut st)?;
             } else {
                 self.end_slope(hold);
             }
@@ -768,8 +770,6 @@ impl Integrator for Radau5 {
 mod tests {
     use super::*;
 
-    /// The stage increments of a cubic u are those of its own collocation polynomial, so the
-    /// slope `end_slope` reads from them is u' at the end of the step.
     #[test]
     fn finite_check_sees_every_entry() {
         for n in [0usize, 1, 5, 8, 1600, 1603] {
@@ -789,6 +789,8 @@ mod tests {
         }
     }
 
+    /// The stage increments of a cubic u are those of its own collocation polynomial, so the
+    /// slope `end_slope` reads from them is u' at the end of the step.
     #[test]
     fn end_slope_is_the_derivative_of_the_collocation_cubic() {
         let u = |t: f64| 0.3 - 1.2 * t + 2.5 * t * t - 4.0 * t * t * t;
