@@ -402,8 +402,10 @@ impl VelocityInverse {
         }
     }
 
-    /// The root in every lane: both branches' roots are computed and one is picked (the one
-    /// a branching solve would take, so a NaN input gives NaN; no damping gives NaN).
+    /// The root in every lane, with one square root and one division: the branch is picked
+    /// first (the one a branching solve would take, so a NaN input gives NaN; no damping gives
+    /// NaN), then its numerator and denominator (square roots and divisions are the kernel's
+    /// slowest steps).
     #[inline(always)]
     fn solve_lanes<const L: usize>(&self, k: [f64; L], target: [f64; L]) -> [f64; L] {
         let (af, c, alpha, beta) = (self.af, self.damping, self.alpha, self.beta);
@@ -412,34 +414,36 @@ impl VelocityInverse {
         for i in 0..L {
             let (k, target) = (k[i], target[i]);
             let h_at_zero = k - target;
-            // Shortening (h(0) > 0): k a_f (1+ṽ) + (c ṽ − target)(a_f − ṽ) = 0, i.e.
-            // c ṽ² − b ṽ − d = 0 with d > 0: the negative root, in the form that does not cancel.
-            let b = af * (k + c) + target;
-            let d = af * h_at_zero;
-            let root = (b * b + 4.0 * c * d).sqrt();
-            // The form picked before the one division (divisions are the kernel's slowest step).
-            let (num, den) = if b >= 0.0 {
-                (-2.0 * d, b + root)
+            // Both branches as A w² + B w − E = 0 with E > 0 and w the positive root:
+            // shortening (ṽ = −w), k a_f (1+ṽ) + (c ṽ − target)(a_f − ṽ) = 0, i.e.
+            // c w² + (a_f (k + c) + target) w − a_f h(0) = 0; lengthening (ṽ = w),
+            // k (1+αṽ) + (c ṽ − target)(1+βṽ) = 0, i.e. cβ w² + (k α + c − target β) w + h(0) = 0.
+            // Every value is computed before it is picked, so the lanes stay vector code.
+            let (lin_short, lin_long) = (af * (k + c) + target, k * alpha + c - target * beta);
+            let (const_short, const_long) = (af * h_at_zero, -h_at_zero);
+            let quad = if h_at_zero > 0.0 { c } else { c * beta };
+            let lin = if h_at_zero > 0.0 { lin_short } else { lin_long };
+            let constant = if h_at_zero > 0.0 {
+                const_short
             } else {
-                (b - root, 2.0 * c)
+                const_long
             };
-            let short = (num / den).clamp(-1.0, 0.0);
+            let root = (lin * lin + 4.0 * quad * constant).sqrt();
+            // The form of the root that does not cancel.
+            let (num_stable, den_stable) = (2.0 * constant, lin + root);
+            let (num_other, den_other) = (root - lin, 2.0 * quad);
+            let num = if lin >= 0.0 { num_stable } else { num_other };
+            let den = if lin >= 0.0 { den_stable } else { den_other };
             // Root at ṽ ≤ −1 on the linear guard of f_v (when h(−1) ≥ 0).
-            let guard = (target - k * guard_slope) / (k * guard_slope + c);
-            // Lengthening (h(0) < 0): k (1+αṽ) + (c ṽ − target)(1+βṽ) = 0, i.e.
-            // cβ ṽ² + b ṽ − e = 0 with e > 0: the positive root.
-            let bl = k * alpha + c - target * beta;
-            let e = -h_at_zero;
-            let root_l = (bl * bl + 4.0 * c * beta * e).sqrt();
-            let (num, den) = if bl > 0.0 {
-                (2.0 * e, bl + root_l)
-            } else {
-                (root_l - bl, 2.0 * c * beta)
-            };
-            let long = num / den;
-            let long = if long < 0.0 { 0.0 } else { long };
-            let shortening = if -c - target >= 0.0 { guard } else { short };
-            let v = if h_at_zero > 0.0 { shortening } else { long };
+            let (num_guard, den_guard) = (target - k * guard_slope, k * guard_slope + c);
+            let guard_test = if h_at_zero > 0.0 { -c - target } else { -1.0 };
+            let num = if guard_test >= 0.0 { num_guard } else { num };
+            let den = if guard_test >= 0.0 { den_guard } else { den };
+            let w = num / den;
+            let short = (-w).clamp(-1.0, 0.0);
+            let long = if w < 0.0 { 0.0 } else { w };
+            let v = if h_at_zero > 0.0 { short } else { long };
+            let v = if guard_test >= 0.0 { w } else { v };
             let v = if h_at_zero == 0.0 { 0.0 } else { v };
             out[i] = if c > 0.0 { v } else { f64::NAN };
         }

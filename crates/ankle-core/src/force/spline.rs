@@ -18,8 +18,9 @@ pub struct NaturalCubicSpline {
     y: Vec<f64>,
     /// Second derivatives at the knots (zero at both ends).
     m: Vec<f64>,
-    /// Per interval i, the cubic `c0 + c1 t + c2 t² + c3 t³` in t = x − x[i] (value-only path).
-    cubic: Vec<[f64; 4]>,
+    /// Per interval i, its left knot x[i] and the cubic `c0 + c1 t + c2 t² + c3 t³` in
+    /// t = x − x[i] (value-only path; one lookup per evaluation).
+    cubic: Vec<[f64; 5]>,
     /// Slopes of the linear extrapolation below the first and above the last knot.
     end_slopes: [f64; 2],
 }
@@ -94,7 +95,7 @@ impl NaturalCubicSpline {
             .map(|(i, w)| {
                 let h = w[1] - w[0];
                 let slope = (y[i + 1] - y[i]) / h - h * (2.0 * m[i] + m[i + 1]) / 6.0;
-                [y[i], slope, 0.5 * m[i], (m[i + 1] - m[i]) / (6.0 * h)]
+                [w[0], y[i], slope, 0.5 * m[i], (m[i + 1] - m[i]) / (6.0 * h)]
             })
             .collect();
         let mut spline = Self {
@@ -137,8 +138,8 @@ impl NaturalCubicSpline {
             return self.y[n - 1] + self.end_slope_right() * (x - xn);
         }
         let i = self.x.partition_point(|&k| k <= x) - 1;
-        let t = x - self.x[i];
-        let [c0, c1, c2, c3] = self.cubic[i];
+        let [xi, c0, c1, c2, c3] = self.cubic[i];
+        let t = x - xi;
         c0 + t * (c1 + t * (c2 + t * c3))
     }
 
@@ -186,13 +187,17 @@ impl NaturalCubicSpline {
         let (x0, xn) = (self.x[0], self.x[n - 1]);
         let (y0, yn) = (self.y[0], self.y[n - 1]);
         let (left, right) = (self.end_slope_left(), self.end_slope_right());
+        let last = n as i64 - 1;
         let mut out = [0.0; L];
         for i in 0..L {
             let v = x[i];
+            // SAFETY: the count is a whole number in [0, n], so it converts exactly (one
+            // instruction instead of `as`'s saturating conversion).
+            let count = unsafe { count[i].to_int_unchecked::<i64>() };
             // NaN counts no knot: interval 0, and the value stays NaN.
-            let k = (count[i] as usize).clamp(1, n - 1) - 1;
-            let t = v - self.x[k];
-            let [c0, c1, c2, c3] = self.cubic[k];
+            let k = (count.clamp(1, last) - 1) as usize;
+            let [xk, c0, c1, c2, c3] = self.cubic[k];
+            let t = v - xk;
             let inner = c0 + t * (c1 + t * (c2 + t * c3));
             let below = y0 + left * (v - x0);
             let above = yn + right * (v - xn);
