@@ -22,6 +22,7 @@ pub mod model;
 pub mod osim;
 pub mod output;
 pub mod path;
+pub mod simd;
 pub mod simulate;
 pub mod spec;
 pub mod system;

@@ -9,6 +9,7 @@ use nalgebra::Vector3;
 
 use crate::kinematics::{transform_point, Pose};
 use crate::model::Path;
+use crate::simd::Simd;
 use crate::spec::Frame;
 
 /// Geometry of one element at one pose.
@@ -251,29 +252,20 @@ impl PathTable {
         out: &mut [PathKinematics],
         moments: bool,
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked just above.
-            unsafe { self.evaluate_avx2(pose, reference_point, out, moments) };
-            return;
-        }
-        self.evaluate_portable(pose, reference_point, out, moments);
+        self.evaluate_on(Simd::detect(), pose, reference_point, out, moments);
     }
 
-    /// [`Self::evaluate`] compiled for AVX2: four segments per instruction.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn evaluate_avx2(
-        &mut self,
-        pose: &Pose,
-        reference_point: &Vector3<f64>,
-        out: &mut [PathKinematics],
-        moments: bool,
-    ) {
-        self.evaluate_portable(pose, reference_point, out, moments);
+    crate::simd::dispatch! {
+        /// [`Self::evaluate_with`] in the given build (the same results in every build: four
+        /// segments per instruction in the vector builds).
+        pub fn evaluate_on(
+            self: &mut PathTable,
+            simd,
+            pose: &Pose,
+            reference_point: &Vector3<f64>,
+            out: &mut [PathKinematics],
+            moments: bool,
+        ) => evaluate_portable
     }
 
     #[inline(always)]
@@ -446,9 +438,9 @@ mod tests {
     use crate::kinematics::pose;
     use crate::Model;
 
-    /// The AVX2 build runs the same operations without fused multiply-add: bit for bit equal.
+    /// Every build runs the same operations without fused multiply-add: bit for bit equal.
     #[test]
-    fn dispatched_and_portable_builds_agree_bit_for_bit() {
+    fn every_simd_build_agrees_bit_for_bit() {
         let m = Model::default_model();
         let paths = m
             .ligaments
@@ -461,9 +453,11 @@ mod tests {
         for k in 0..50 {
             let (qa, qs) = (-0.8 + 0.033 * k as f64, 0.4 - 0.017 * k as f64);
             let ps = pose(&m, qa, qs);
-            table.evaluate(&ps, &m.reference_point, &mut a);
             table.evaluate_portable(&ps, &m.reference_point, &mut b, true);
-            assert_eq!(a, b);
+            for simd in Simd::supported() {
+                table.evaluate_on(simd, &ps, &m.reference_point, &mut a, true);
+                assert_eq!(a, b, "{simd:?}");
+            }
         }
     }
 }

@@ -1,6 +1,7 @@
 //! Force laws: spline, muscle curves, ligament and muscle-tendon unit.
 
 use ankle_core::force::*;
+use ankle_core::simd::Simd;
 use ankle_core::AnkleError;
 use proptest::prelude::*;
 
@@ -854,7 +855,7 @@ proptest! {
 
 proptest! {
     /// The lane kernel (four paper-law muscles at once, vector instructions) gives bit for
-    /// bit what each muscle's own evaluation gives, across held, slack, passive, shortening,
+    /// bit what each muscle's own evaluation gives, in every SIMD build the CPU runs, across held, slack, passive, shortening,
     /// lengthening and guard states; and the spline's lane lookup what its binary search gives.
     #[test]
     fn muscle_groups_match_single_evaluations(
@@ -869,10 +870,12 @@ proptest! {
             .collect();
         let groups = MuscleGroups::new(&prepared);
         let mut out = vec![MuscleState::default(); 11];
-        groups.evaluate(&prepared, &c, &mtu[..11], &fiber[..11], &act[..11], &mut out);
-        for m in 0..11 {
-            let want = prepared[m].evaluate(&c, mtu[m], fiber[m], act[m]);
-            prop_assert!(format!("{:?}", out[m]) == format!("{want:?}"), "muscle {m}: {:?} vs {want:?}", out[m]);
+        for simd in Simd::supported() {
+            groups.evaluate_on(simd, &prepared, &c, &mtu[..11], &fiber[..11], &act[..11], &mut out);
+            for m in 0..11 {
+                let want = prepared[m].evaluate(&c, mtu[m], fiber[m], act[m]);
+                prop_assert!(format!("{:?}", out[m]) == format!("{want:?}"), "{simd:?} muscle {m}: {:?} vs {want:?}", out[m]);
+            }
         }
         let x: [f64; 4] = [fiber[0] * 10.0, fiber[1] * 10.0, mtu[2] * 3.0, f64::NAN];
         let lanes = c.force_length.eval_lanes(x);

@@ -18,6 +18,7 @@ pub use spline::NaturalCubicSpline;
 pub use thelen::{ThelenConstants, ThelenParams};
 
 use crate::error::Result;
+use crate::simd::Simd;
 
 /// The curve set a muscle is evaluated with (model file: `"curve_set"`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -125,8 +126,8 @@ impl MuscleGroups {
     }
 
     /// Every muscle's state (by muscle index) into `out`: bit for bit what
-    /// [`PreparedMuscle::evaluate`] gives one by one. Runs the AVX2 build of the same code
-    /// where the CPU has it (no fused multiply-add, so the same results).
+    /// [`PreparedMuscle::evaluate`] gives one by one, in the widest [`Simd`] build the CPU has.
+    #[inline]
     pub fn evaluate(
         &self,
         prepared: &[PreparedMuscle],
@@ -136,29 +137,30 @@ impl MuscleGroups {
         activation: &[f64],
         out: &mut [MuscleState],
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked just above.
-            unsafe { self.evaluate_avx2(prepared, c, mtu_length, fiber_length, activation, out) };
-            return;
-        }
-        self.evaluate_portable(prepared, c, mtu_length, fiber_length, activation, out);
+        self.evaluate_on(
+            Simd::detect(),
+            prepared,
+            c,
+            mtu_length,
+            fiber_length,
+            activation,
+            out,
+        );
     }
 
-    /// # Safety
-    /// The CPU must support AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn evaluate_avx2(
-        &self,
-        prepared: &[PreparedMuscle],
-        c: &MuscleCurves,
-        mtu_length: &[f64],
-        fiber_length: &[f64],
-        activation: &[f64],
-        out: &mut [MuscleState],
-    ) {
-        self.evaluate_portable(prepared, c, mtu_length, fiber_length, activation, out);
+    crate::simd::dispatch! {
+        /// [`Self::evaluate`] in the given build (the same results in every build).
+        #[allow(clippy::too_many_arguments)]
+        pub fn evaluate_on(
+            self: &MuscleGroups,
+            simd,
+            prepared: &[PreparedMuscle],
+            c: &MuscleCurves,
+            mtu_length: &[f64],
+            fiber_length: &[f64],
+            activation: &[f64],
+            out: &mut [MuscleState],
+        ) => evaluate_portable
     }
 
     #[inline(always)]

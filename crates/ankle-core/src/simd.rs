@@ -1,0 +1,88 @@
+//! Which build of the lane kernels (muscles, element paths) runs: AVX-512, AVX2 or portable.
+//! All three run the same operations without fused multiply-add, so their results are bit for
+//! bit the same; the wider builds only keep more values in registers.
+
+/// A vector instruction set the lane kernels are compiled for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Simd {
+    Portable,
+    /// x86-64 AVX2 (256-bit vectors, 16 registers).
+    Avx2,
+    /// x86-64 AVX-512 F + VL (the same 256-bit vectors, 32 registers).
+    Avx512,
+}
+
+impl Simd {
+    /// The widest build this CPU runs (std caches the CPU's answer).
+    #[inline]
+    pub fn detect() -> Self {
+        [Self::Avx512, Self::Avx2]
+            .into_iter()
+            .find(|s| s.is_supported())
+            .unwrap_or(Self::Portable)
+    }
+
+    /// Every build this CPU runs, widest first (for tests that compare them).
+    pub fn supported() -> Vec<Self> {
+        [Self::Avx512, Self::Avx2, Self::Portable]
+            .into_iter()
+            .filter(|s| s.is_supported())
+            .collect()
+    }
+
+    /// Whether this CPU runs the build.
+    #[inline]
+    pub fn is_supported(self) -> bool {
+        match self {
+            Self::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx512 => {
+                std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512vl")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+}
+
+/// Defines the method `$name(self, simd, args…)` (receiver type `$recv`): the `#[inline(always)]` method
+/// `$portable(args…)` compiled once per [`Simd`] build, run in the build asked for, or the
+/// portable one where the CPU lacks it.
+macro_rules! dispatch {
+    (
+        $(#[$doc:meta])*
+        $vis:vis fn $name:ident(self: $recv:ty, simd $(, $arg:ident : $ty:ty)* $(,)?)
+        => $portable:ident
+    ) => {
+        $(#[$doc])*
+        $vis fn $name(self: $recv, simd: $crate::simd::Simd $(, $arg: $ty)*) {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                unsafe fn avx2(this: $recv $(, $arg: $ty)*) {
+                    this.$portable($($arg),*)
+                }
+                #[target_feature(enable = "avx2,avx512f,avx512vl")]
+                unsafe fn avx512(this: $recv $(, $arg: $ty)*) {
+                    this.$portable($($arg),*)
+                }
+                if simd.is_supported() {
+                    match simd {
+                        // SAFETY: the CPU supports the build, checked just above.
+                        $crate::simd::Simd::Avx512 => return unsafe { avx512(self $(, $arg)*) },
+                        // SAFETY: as above.
+                        $crate::simd::Simd::Avx2 => return unsafe { avx2(self $(, $arg)*) },
+                        $crate::simd::Simd::Portable => {}
+                    }
+                }
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            let _ = simd;
+            self.$portable($($arg),*)
+        }
+    };
+}
+pub(crate) use dispatch;
