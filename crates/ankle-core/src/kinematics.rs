@@ -5,7 +5,7 @@
 //! factor, foot points with both.
 
 use nalgebra::{
-    IsometryMatrix3, Matrix2, Matrix3, Matrix3x2, Rotation3, Translation3, Unit, Vector2, Vector3,
+    IsometryMatrix3, Matrix2, Matrix3, Matrix3x2, Rotation3, Translation3, Vector2, Vector3,
 };
 
 use crate::error::{AnkleError, Result};
@@ -14,7 +14,22 @@ use crate::spec::{AnkleAxisSpec, FootFrameSpec, Num, SubtalarAxisSpec, Vec3};
 
 /// Rotation by `q` about a joint's axis through its origin (the axis must be unit).
 pub fn joint_displacement(joint: &Joint, q: f64) -> IsometryMatrix3<f64> {
-    let r = Rotation3::from_axis_angle(&Unit::new_unchecked(joint.axis), q);
+    let (s, c) = crate::trig::sin_cos(q);
+    let u = joint.axis;
+    let t = 1.0 - c;
+    // Rodrigues: R = c I + s [u]× + (1 − c) u uᵀ.
+    let (txy, txz, tyz) = (t * u.x * u.y, t * u.x * u.z, t * u.y * u.z);
+    let r = Rotation3::from_matrix_unchecked(Matrix3::new(
+        c + t * u.x * u.x,
+        txy - s * u.z,
+        txz + s * u.y,
+        txy + s * u.z,
+        c + t * u.y * u.y,
+        tyz - s * u.x,
+        txz - s * u.y,
+        tyz + s * u.x,
+        c + t * u.z * u.z,
+    ));
     let t = joint.origin - r * joint.origin;
     IsometryMatrix3::from_parts(Translation3::from(t), r)
 }

@@ -26,6 +26,7 @@ pub mod simd;
 pub mod simulate;
 pub mod spec;
 pub mod system;
+pub mod trig;
 pub mod variants;
 
 pub use error::{AnkleError, IntegrationFailure, Result};
