@@ -39,7 +39,7 @@ const COS: [f64; 7] = [
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     // Also NaN, ±∞ and ±0 (whose sign the polynomial would lose): the system library's results.
-    if !(x.abs() <= REDUCTION_LIMIT) || x == 0.0 {
+    if x.is_nan() || x.abs() > REDUCTION_LIMIT || x == 0.0 {
         return x.sin_cos();
     }
     // x = k π/2 + r with |r| ≤ π/4 (a little more where k·π/2's rounding moves it).
