@@ -22,6 +22,26 @@ impl Simd {
             .unwrap_or(Self::Portable)
     }
 
+    /// The widest build this CPU runs up to `widest`. Loops over whole state vectors take
+    /// [`Simd::Avx2`]: under AVX-512 the compiler widens them to 512 bits, which measured slower
+    /// (docs/decisions.md).
+    #[inline]
+    pub fn detect_up_to(widest: Self) -> Self {
+        [Self::Avx512, Self::Avx2]
+            .into_iter()
+            .filter(|&s| s.rank() <= widest.rank())
+            .find(|s| s.is_supported())
+            .unwrap_or(Self::Portable)
+    }
+
+    fn rank(self) -> u8 {
+        match self {
+            Self::Portable => 0,
+            Self::Avx2 => 1,
+            Self::Avx512 => 2,
+        }
+    }
+
     /// Every build this CPU runs, widest first (for tests that compare them).
     pub fn supported() -> Vec<Self> {
         [Self::Avx512, Self::Avx2, Self::Portable]
@@ -54,19 +74,19 @@ impl Simd {
 macro_rules! dispatch {
     (
         $(#[$doc:meta])*
-        $vis:vis fn $name:ident(self: $recv:ty, simd $(, $arg:ident : $ty:ty)* $(,)?)
+        $vis:vis fn $name:ident(self: $recv:ty, simd $(, $arg:ident : $ty:ty)* $(,)?) $(-> $ret:ty)?
         => $portable:ident
     ) => {
         $(#[$doc])*
-        $vis fn $name(self: $recv, simd: $crate::simd::Simd $(, $arg: $ty)*) {
+        $vis fn $name(self: $recv, simd: $crate::simd::Simd $(, $arg: $ty)*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx2")]
-                unsafe fn avx2(this: $recv $(, $arg: $ty)*) {
+                unsafe fn avx2(this: $recv $(, $arg: $ty)*) $(-> $ret)? {
                     this.$portable($($arg),*)
                 }
                 #[target_feature(enable = "avx2,avx512f,avx512vl")]
-                unsafe fn avx512(this: $recv $(, $arg: $ty)*) {
+                unsafe fn avx512(this: $recv $(, $arg: $ty)*) $(-> $ret)? {
                     this.$portable($($arg),*)
                 }
                 if simd.is_supported() {

@@ -876,3 +876,62 @@ fn steps_stop_at_kinks_at_tight_tolerances() {
         );
     }
 }
+
+/// Every SIMD build of Radau5's loops and solves gives bit for bit the same run, on the ankle
+/// model (bordered LU) and on Van der Pol (dense LU).
+#[test]
+fn radau5_builds_agree_bit_for_bit() {
+    use ankle_core::inputs::Inputs;
+    use ankle_core::simd::Simd;
+    use ankle_core::simulate::rest_state;
+    use ankle_core::system::AnkleSystem;
+    let m = ankle_core::Model::default_model();
+    let mut u = vec![0.0; m.n_muscles()];
+    u[m.muscle_index("tib_ant").unwrap()] = 0.5;
+    let inputs = Inputs::constant(&u, [0.0; 3]);
+    let x0 = rest_state(&m, &Inputs::none(m.n_muscles()), 0.0, [0.0, 0.0]).unwrap();
+    let t_out = linspace(0.0, 0.3, 7);
+    let run_with = |simd: Simd, ankle: bool| {
+        let mut out = Vec::new();
+        let o = opts(1e-6, 1e-6);
+        let stats = if ankle {
+            let mut sys = AnkleSystem::new(&m, &inputs);
+            let p = Problem {
+                t0: 0.0,
+                y0: &x0,
+                t_out: &t_out,
+                knots: &[],
+            };
+            Radau5::new(x0.len())
+                .with_simd(simd)
+                .integrate(&mut sys, &p, &o, &mut |_, _, y| out.push(y.to_vec()))
+        } else {
+            let p = Problem {
+                t0: 0.0,
+                y0: &[2.0, 0.0],
+                t_out: &t_out,
+                knots: &[],
+            };
+            Radau5::new(2).with_simd(simd).integrate(
+                &mut VanDerPol {
+                    mu: 100.0,
+                    analytic: false,
+                },
+                &p,
+                &o,
+                &mut |_, _, y| out.push(y.to_vec()),
+            )
+        };
+        (format!("{:?}", stats.unwrap()), out)
+    };
+    for ankle in [true, false] {
+        let portable = run_with(Simd::Portable, ankle);
+        for simd in Simd::supported() {
+            assert_eq!(
+                run_with(simd, ankle),
+                portable,
+                "{simd:?}, ankle model {ankle}"
+            );
+        }
+    }
+}

@@ -220,12 +220,14 @@ impl<T: LuScalar> BorderedLu<T> {
     }
 
     /// Solve A x = b in place.
+    #[inline(always)]
     pub fn solve_in_place(&self, b: &mut [T]) {
         assert_eq!(b.len(), self.n, "BorderedLu::solve_in_place: rhs length");
         with_border!(self.structure.border.len(), self.solve_nb(b))
     }
 
     #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
     fn solve_nb<const NB: usize>(&self, b: &mut [T]) {
         // y = E⁻¹ b on the blocks.
         for (&i, &inv) in self.singles.iter().zip(&self.single_inv) {

@@ -155,7 +155,9 @@ impl<T: LuScalar> Lu<T> {
         Ok(())
     }
 
-    /// Solves A x = rhs in place with the stored factors.
+    /// Solves A x = rhs in place with the stored factors (inlined, so a vector build of the
+    /// caller gets its own copy).
+    #[inline(always)]
     pub fn solve_in_place(&self, b: &mut [T]) {
         let n = self.n;
         assert!(self.ok, "Lu::solve_in_place before a successful factor");

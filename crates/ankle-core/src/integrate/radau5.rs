@@ -13,6 +13,7 @@ use super::{
     Options, Problem, Stats, Switches,
 };
 use crate::error::{IntegrationFailure, Result};
+use crate::simd::Simd;
 
 const SQ6: f64 = 2.449_489_742_783_178;
 const C1: f64 = (4.0 - SQ6) / 10.0;
@@ -141,6 +142,8 @@ pub struct Radau5 {
     jac: DMatrix<f64>,
     e1: RealLu,
     e2: ComplexLu,
+    /// The build of the linear-algebra loops this CPU runs.
+    simd: Simd,
 }
 
 /// True if every entry is finite: v·0 is 0 for a finite v and NaN otherwise, summed in four
@@ -184,6 +187,13 @@ fn candidate_dense(y: &[f64], z1: &[f64], z2: &[f64], z3: &[f64], s: f64, out: &
 }
 
 impl Radau5 {
+    /// The same workspace running its loops in the given SIMD build (an unsupported one runs
+    /// portable): every build gives bit for bit the same results (tested).
+    pub fn with_simd(mut self, simd: Simd) -> Self {
+        self.simd = simd;
+        self
+    }
+
     pub fn new(dim: usize) -> Self {
         let v = || vec![0.0; dim];
         Self {
@@ -209,6 +219,7 @@ impl Radau5 {
             jac: DMatrix::zeros(dim, dim),
             e1: RealLu::new(dim),
             e2: ComplexLu::new(dim),
+            simd: Simd::detect_up_to(Simd::Avx2),
         }
     }
 
@@ -318,34 +329,9 @@ impl Radau5 {
                 return Newton::Diverged;
             }
             self.eval_stages(sys, times, st);
-            {
-                // Slices of one length: no bounds checks, and the loop vectorises.
-                let (z1, z2, z3) = (&mut self.z1[..n], &self.z2[..n], &self.z3[..n]);
-                let (f1, f2, f3) = (&self.f1[..n], &self.f2[..n], &self.f3[..n]);
-                let cz = &mut self.cz[..n];
-                for i in 0..n {
-                    let (a1, a2, a3) = (z1[i], z2[i], z3[i]);
-                    let (s2, s3) = (-f2[i], -f3[i]);
-                    z1[i] = TI11 * a1 + TI12 * a2 + TI13 * a3 - f1[i] * fac1;
-                    let re = TI21 * a1 + TI22 * a2 + TI23 * a3 + s2 * alphn - s3 * betan;
-                    let im = TI31 * a1 + TI32 * a2 + TI33 * a3 + s3 * alphn + s2 * betan;
-                    cz[i] = Complex::new(re, im);
-                }
-            }
-            self.e1.solve_in_place(&mut self.z1);
-            self.e2.solve_in_place(&mut self.cz);
+            let dyno = self.newton_increment(self.simd, fac1, alphn, betan);
             st.newton_iterations += 1;
             *newt += 1;
-            let mut dyno = 0.0;
-            {
-                let (z1, z2, z3) = (&self.z1[..n], &mut self.z2[..n], &mut self.z3[..n]);
-                let (cz, inv_scal) = (&self.cz[..n], &self.inv_scal[..n]);
-                for i in 0..n {
-                    (z2[i], z3[i]) = (cz[i].re, cz[i].im);
-                    let s = inv_scal[i];
-                    dyno += (z1[i] * s).powi(2) + (z2[i] * s).powi(2) + (z3[i] * s).powi(2);
-                }
-            }
             let dyno = (dyno / (3 * n.max(1)) as f64).sqrt();
             if !dyno.is_finite() {
                 return Newton::NonFinite;
@@ -371,19 +357,69 @@ impl Radau5 {
                 }
             }
             dynold = dyno.max(f64::EPSILON);
-            {
-                let (z1, z2, z3) = (&mut self.z1[..n], &mut self.z2[..n], &mut self.z3[..n]);
-                let (f1, f2, f3) = (&mut self.f1[..n], &mut self.f2[..n], &mut self.f3[..n]);
-                for i in 0..n {
-                    let (g1, g2, g3) = (f1[i] + z1[i], f2[i] + z2[i], f3[i] + z3[i]);
-                    (f1[i], f2[i], f3[i]) = (g1, g2, g3);
-                    z1[i] = T11 * g1 + T12 * g2 + T13 * g3;
-                    z2[i] = T21 * g1 + T22 * g2 + T23 * g3;
-                    z3[i] = T31 * g1 + g2;
-                }
-            }
+            self.newton_update(self.simd);
             if *faccon * dyno <= fnewt {
                 return Newton::Converged;
+            }
+        }
+    }
+
+    crate::simd::dispatch! {
+        /// One Newton increment from the stage values f(y + z) in z: the transformed residuals,
+        /// the real and complex solves, and the increment's scaled mean square (Hairer's dyno²).
+        fn newton_increment(self: &mut Radau5, simd, fac1: f64, alphn: f64, betan: f64) -> f64
+            => newton_increment_portable
+    }
+
+    #[inline(always)]
+    fn newton_increment_portable(&mut self, fac1: f64, alphn: f64, betan: f64) -> f64 {
+        let n = self.n;
+        {
+            // Slices of one length: no bounds checks, and the loop vectorises.
+            let (z1, z2, z3) = (&mut self.z1[..n], &self.z2[..n], &self.z3[..n]);
+            let (f1, f2, f3) = (&self.f1[..n], &self.f2[..n], &self.f3[..n]);
+            let cz = &mut self.cz[..n];
+            for i in 0..n {
+                let (a1, a2, a3) = (z1[i], z2[i], z3[i]);
+                let (s2, s3) = (-f2[i], -f3[i]);
+                z1[i] = TI11 * a1 + TI12 * a2 + TI13 * a3 - f1[i] * fac1;
+                let re = TI21 * a1 + TI22 * a2 + TI23 * a3 + s2 * alphn - s3 * betan;
+                let im = TI31 * a1 + TI32 * a2 + TI33 * a3 + s3 * alphn + s2 * betan;
+                cz[i] = Complex::new(re, im);
+            }
+        }
+        self.e1.solve_in_place(&mut self.z1);
+        self.e2.solve_in_place(&mut self.cz);
+        let mut dyno = 0.0;
+        {
+            let (z1, z2, z3) = (&self.z1[..n], &mut self.z2[..n], &mut self.z3[..n]);
+            let (cz, inv_scal) = (&self.cz[..n], &self.inv_scal[..n]);
+            for i in 0..n {
+                (z2[i], z3[i]) = (cz[i].re, cz[i].im);
+                let s = inv_scal[i];
+                dyno += (z1[i] * s).powi(2) + (z2[i] * s).powi(2) + (z3[i] * s).powi(2);
+            }
+        }
+        dyno
+    }
+
+    crate::simd::dispatch! {
+        /// The Newton update: f += Δ in the transformed variables, z back from them.
+        fn newton_update(self: &mut Radau5, simd) => newton_update_portable
+    }
+
+    #[inline(always)]
+    fn newton_update_portable(&mut self) {
+        let n = self.n;
+        {
+            let (z1, z2, z3) = (&mut self.z1[..n], &mut self.z2[..n], &mut self.z3[..n]);
+            let (f1, f2, f3) = (&mut self.f1[..n], &mut self.f2[..n], &mut self.f3[..n]);
+            for i in 0..n {
+                let (g1, g2, g3) = (f1[i] + z1[i], f2[i] + z2[i], f3[i] + z3[i]);
+                (f1[i], f2[i], f3[i]) = (g1, g2, g3);
+                z1[i] = T11 * g1 + T12 * g2 + T13 * g3;
+                z2[i] = T21 * g1 + T22 * g2 + T23 * g3;
+                z3[i] = T31 * g1 + g2;
             }
         }
     }
