@@ -259,7 +259,7 @@ impl PathTable {
         /// [`Self::evaluate_with`] in the given build (the same results in every build: four
         /// segments per instruction in the vector builds).
         pub fn evaluate_on(
-            self: &mut PathTable,
+            &mut self: PathTable,
             simd,
             pose: &Pose,
             reference_point: &Vector3<f64>,

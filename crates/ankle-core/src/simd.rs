@@ -68,40 +68,54 @@ impl Simd {
     }
 }
 
-/// Defines the method `$name(self, simd, args…)` (receiver type `$recv`): the `#[inline(always)]` method
-/// `$portable(args…)` compiled once per [`Simd`] build, run in the build asked for, or the
-/// portable one where the CPU lacks it.
+/// Defines the method `$name(&self or &mut self, simd, args…)` of a type (spelled `$this` for
+/// the inner functions, lifetimes elided): the `#[inline(always)]` method `$portable(args…)`
+/// compiled once per [`Simd`] build, run in the build asked for, or the portable one where the
+/// CPU lacks it.
 macro_rules! dispatch {
     (
         $(#[$doc:meta])*
-        $vis:vis fn $name:ident(self: $recv:ty, simd $(, $arg:ident : $ty:ty)* $(,)?) $(-> $ret:ty)?
+        $vis:vis fn $name:ident(&mut $s:tt: $this:ty, simd $(, $arg:ident : $ty:ty)* $(,)?) $(-> $ret:ty)?
         => $portable:ident
     ) => {
-        $(#[$doc])*
-        $vis fn $name(self: $recv, simd: $crate::simd::Simd $(, $arg: $ty)*) $(-> $ret)? {
+        $crate::simd::dispatch!(@emit [$(#[$doc])*] $vis $name $s [&mut $s] [&mut $this]
+            [$($arg: $ty),*] [$($ret)?] $portable);
+    };
+    (
+        $(#[$doc:meta])*
+        $vis:vis fn $name:ident(&$s:tt: $this:ty, simd $(, $arg:ident : $ty:ty)* $(,)?) $(-> $ret:ty)?
+        => $portable:ident
+    ) => {
+        $crate::simd::dispatch!(@emit [$(#[$doc])*] $vis $name $s [&$s] [&$this]
+            [$($arg: $ty),*] [$($ret)?] $portable);
+    };
+    (@emit [$($doc:tt)*] $vis:vis $name:ident $s:tt [$($recv:tt)*] [$inner:ty]
+        [$($arg:ident: $ty:ty),*] [$($ret:ty)?] $portable:ident) => {
+        $($doc)*
+        $vis fn $name($($recv)*, simd: $crate::simd::Simd $(, $arg: $ty)*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx2")]
-                unsafe fn avx2(this: $recv $(, $arg: $ty)*) $(-> $ret)? {
+                unsafe fn avx2(this: $inner $(, $arg: $ty)*) $(-> $ret)? {
                     this.$portable($($arg),*)
                 }
                 #[target_feature(enable = "avx2,avx512f,avx512vl")]
-                unsafe fn avx512(this: $recv $(, $arg: $ty)*) $(-> $ret)? {
+                unsafe fn avx512(this: $inner $(, $arg: $ty)*) $(-> $ret)? {
                     this.$portable($($arg),*)
                 }
                 if simd.is_supported() {
                     match simd {
                         // SAFETY: the CPU supports the build, checked just above.
-                        $crate::simd::Simd::Avx512 => return unsafe { avx512(self $(, $arg)*) },
+                        $crate::simd::Simd::Avx512 => return unsafe { avx512($s $(, $arg)*) },
                         // SAFETY: as above.
-                        $crate::simd::Simd::Avx2 => return unsafe { avx2(self $(, $arg)*) },
+                        $crate::simd::Simd::Avx2 => return unsafe { avx2($s $(, $arg)*) },
                         $crate::simd::Simd::Portable => {}
                     }
                 }
             }
             #[cfg(not(target_arch = "x86_64"))]
             let _ = simd;
-            self.$portable($($arg),*)
+            $s.$portable($($arg),*)
         }
     };
 }

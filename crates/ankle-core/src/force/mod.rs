@@ -152,7 +152,7 @@ impl MuscleGroups {
         /// [`Self::evaluate`] in the given build (the same results in every build).
         #[allow(clippy::too_many_arguments)]
         pub fn evaluate_on(
-            self: &MuscleGroups,
+            &self: MuscleGroups,
             simd,
             prepared: &[PreparedMuscle],
             c: &MuscleCurves,

@@ -367,7 +367,7 @@ impl Radau5 {
     crate::simd::dispatch! {
         /// One Newton increment from the stage values f(y + z) in z: the transformed residuals,
         /// the real and complex solves, and the increment's scaled mean square (Hairer's dyno²).
-        fn newton_increment(self: &mut Radau5, simd, fac1: f64, alphn: f64, betan: f64) -> f64
+        fn newton_increment(&mut self: Radau5, simd, fac1: f64, alphn: f64, betan: f64) -> f64
             => newton_increment_portable
     }
 
@@ -405,7 +405,7 @@ impl Radau5 {
 
     crate::simd::dispatch! {
         /// The Newton update: f += Δ in the transformed variables, z back from them.
-        fn newton_update(self: &mut Radau5, simd) => newton_update_portable
+        fn newton_update(&mut self: Radau5, simd) => newton_update_portable
     }
 
     #[inline(always)]
