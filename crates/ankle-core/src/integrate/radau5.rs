@@ -254,8 +254,14 @@ impl Radau5 {
         true
     }
 
-    /// Starting values of the Newton iteration: zero, or the last collocation polynomial.
-    fn start_values(&mut self, fresh: bool, h: f64, hold: f64) {
+    crate::simd::dispatch! {
+        /// Starting values of the Newton iteration: zero, or the last collocation polynomial.
+        fn start_values(&mut self: Radau5, simd, fresh: bool, h: f64, hold: f64)
+            => start_values_portable
+    }
+
+    #[inline(always)]
+    fn start_values_portable(&mut self, fresh: bool, h: f64, hold: f64) {
         if fresh {
             for v in [
                 &mut self.z1,
@@ -472,8 +478,14 @@ impl Radau5 {
         (s / self.n.max(1) as f64).sqrt().max(1e-10)
     }
 
-    /// Accepts the step: y += z3 and the collocation polynomial for dense output and prediction.
-    fn accept(&mut self) {
+    crate::simd::dispatch! {
+        /// Accepts the step: y += z3 and the collocation polynomial for dense output and
+        /// prediction.
+        fn accept(&mut self: Radau5, simd) => accept_portable
+    }
+
+    #[inline(always)]
+    fn accept_portable(&mut self) {
         let n = self.n;
         let (z1, z2, z3) = (&self.z1[..n], &self.z2[..n], &self.z3[..n]);
         let (k1, k2, k3) = (
@@ -643,7 +655,7 @@ impl Integrator for Radau5 {
             } else {
                 xph
             };
-            self.start_values(fresh, h, hold);
+            self.start_values(self.simd, fresh, h, hold);
             let mut newt = 0;
             let outcome = self.newton(
                 sys,
@@ -747,7 +759,7 @@ impl Integrator for Radau5 {
             let xold = x;
             hold = h;
             x = xph;
-            self.accept();
+            self.accept(self.simd);
             if !all_finite(&self.y) {
                 return Err(failure(xold, &self.y, IntegrationFailure::NonFiniteState));
             }
