@@ -849,7 +849,7 @@ mod tests {
             r.z1[0] = u(C1 * h) - u(0.0);
             r.z2[0] = u(C2 * h) - u(0.0);
             r.z3[0] = u(h) - u(0.0);
-            r.accept();
+            r.accept(Simd::Portable);
             r.end_slope(h);
             assert!((r.y[0] - u(h)).abs() < 1e-14);
             assert!(
