@@ -29,12 +29,12 @@ pub trait OdeSystem {
     fn dim(&self) -> usize;
     /// dy = f(t, y). Non-finite values in dy are detected by the integrator.
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]);
-    /// Optional analytic Jacobian df/dy into `jac` (dim×dim). Return false to let the
-    /// integrator use finite differences.
     /// Optional sparsity of the Jacobian (bordered block-diagonal) for a faster LU.
     fn structure(&self) -> Option<Structure> {
         None
     }
+    /// Optional analytic Jacobian df/dy into `jac` (dim×dim). Return false to let the
+    /// integrator use finite differences.
     fn jacobian(&mut self, _t: f64, _y: &[f64], _f: &[f64], _jac: &mut DMatrix<f64>) -> bool {
         false
     }
