@@ -90,11 +90,55 @@ def lig(model, name):
 
 
 # ----------------------------------------------------------------------------- regeneration
+# NumPy's reductions take a different SIMD path on another CPU (AVX-512 against AVX2), which
+# moves the 9th significant digit of a few derived values (seen: relative 1.04e-8). A stale file
+# differs far more, so numbers must agree to a relative 1e-7; keys, strings and layout exactly.
+REGEN_RTOL = 1e-7
+
+
+def _differences(new, old, path, out):
+    if isinstance(new, dict) and isinstance(old, dict):
+        if list(new) != list(old):
+            out.append(f"{path}: keys {list(new)} != {list(old)}")
+            return
+        for k in new:
+            _differences(new[k], old[k], f"{path}.{k}", out)
+    elif isinstance(new, list) and isinstance(old, list):
+        if len(new) != len(old):
+            out.append(f"{path}: {len(new)} items != {len(old)}")
+            return
+        for i, (a, b) in enumerate(zip(new, old)):
+            _differences(a, b, f"{path}[{i}]", out)
+    elif isinstance(new, float) or isinstance(old, float):
+        if type(new) not in (int, float) or type(old) not in (int, float) or not math.isclose(
+            new, old, rel_tol=REGEN_RTOL, abs_tol=1e-300
+        ):
+            out.append(f"{path}: {new!r} != {old!r}")
+    elif new != old or type(new) is not type(old):
+        out.append(f"{path}: {new!r} != {old!r}")
+
+
 def test_builder_output_equals_committed_files(tmp_path):
     for knee, path in ((0.0, MODEL_PATH), (60.0, MODEL60_PATH)):
         out = tmp_path / f"m{knee:g}.json"
         assert bm.main(["--knee-deg", str(knee), "-o", str(out), "-q"]) == 0
-        assert out.read_bytes() == path.read_bytes(), f"{path.name} is stale: run python3 tools/build_model.py"
+        new_text, old_text = out.read_text(), path.read_text()
+        bad: list = []
+        _differences(json.loads(new_text), json.loads(old_text), "", bad)
+        assert not bad, f"{path.name} is stale: run python3 tools/build_model.py\n" + "\n".join(bad[:10])
+        assert new_text.count("\n") == old_text.count("\n"), f"{path.name}: layout differs"
+
+
+def test_regeneration_check_catches_a_changed_value():
+    model = json.loads(MODEL_PATH.read_text())
+    changed = json.loads(MODEL_PATH.read_text())
+    changed["ligaments"][0]["elastic_a"]["value"] *= 1 + 1e-6
+    bad: list = []
+    _differences(changed, model, "", bad)
+    assert bad and "ligaments[0].elastic_a.value" in bad[0]
+    bad.clear()
+    _differences(model, json.loads(MODEL_PATH.read_text()), "", bad)
+    assert bad == []
 
 
 def test_builder_reads_only_repo_files():
