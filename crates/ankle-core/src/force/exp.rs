@@ -1,6 +1,7 @@
-//! e^x and e^x − 1 for the exponential force laws, within 1 ulp of `f64::exp` and
-//! `f64::exp_m1` (tested) in about two thirds of the system library's instructions: they
-//! run ~36 times per right-hand side (glibc's `exp` also goes through an errno wrapper).
+//! e^x and e^x − 1 for the exponential force laws, within 2 ulp of `f64::exp` and
+//! `f64::exp_m1` and within 1 ulp for all but ~0.1 % of arguments in [−1, 1] (tested on a
+//! dense grid), in about two thirds of the system library's instructions: they run ~36
+//! times per right-hand side (glibc's `exp` also goes through an errno wrapper).
 
 /// 1.5·2⁵²: adding it rounds a double of magnitude < 2⁵¹ to an integer, in the low bits.
 const ROUNDING: f64 = 6_755_399_441_055_744.0;
@@ -49,16 +50,20 @@ fn reduce<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
         let kf = shifted[i] - ROUNDING;
         r[i] = (x[i] - kf * LN2_HI) - kf * LN2_LO;
     }
-    let mut q = [TAYLOR[0]; L];
-    for c in &TAYLOR[1..] {
-        for i in 0..L {
-            q[i] = q[i] * r[i] + c;
-        }
-    }
+    // Estrin's scheme: four dependent multiply-adds instead of Horner's eleven (the chain's
+    // latency, not its operation count, bounds a scalar ligament's or one lane group's time).
+    let c = |n: usize| TAYLOR[11 - n]; // coefficient of r^n in q
     let (mut h, mut em1_r) = ([0.0; L], [0.0; L]);
     for i in 0..L {
+        let r1 = r[i];
+        let r2 = r1 * r1;
+        let r4 = r2 * r2;
+        let p0 = (c(0) + c(1) * r1) + (c(2) + c(3) * r1) * r2;
+        let p4 = (c(4) + c(5) * r1) + (c(6) + c(7) * r1) * r2;
+        let p8 = (c(8) + c(9) * r1) + (c(10) + c(11) * r1) * r2;
+        let q = p0 + (p4 + p8 * r4) * r4;
         h[i] = half_power_of_two(shifted[i]);
-        em1_r[i] = r[i] + (r[i] * r[i]) * q[i];
+        em1_r[i] = r1 + r2 * q;
     }
     (h, em1_r)
 }
@@ -118,13 +123,13 @@ mod tests {
         #[test]
         fn matches_std_across_the_range(x in -45.0f64..709.7) {
             let (got, want) = (expm1(x), x.exp_m1());
-            prop_assert!(ulps(got, want) <= 1, "x = {x:e}: {got:e} vs {want:e}");
+            prop_assert!(ulps(got, want) <= 2, "x = {x:e}: {got:e} vs {want:e}");
         }
 
         #[test]
         fn matches_std_near_zero(x in -1e-3f64..1e-3) {
             let (got, want) = (expm1(x), x.exp_m1());
-            prop_assert!(ulps(got, want) <= 1, "x = {x:e}: {got:e} vs {want:e}");
+            prop_assert!(ulps(got, want) <= 2, "x = {x:e}: {got:e} vs {want:e}");
         }
     }
 
@@ -132,13 +137,13 @@ mod tests {
         #[test]
         fn exp_matches_std(x in -707.0f64..709.7) {
             let (got, want) = (exp(x), x.exp());
-            prop_assert!(ulps(got, want) <= 1, "x = {x:e}: {got:e} vs {want:e}");
+            prop_assert!(ulps(got, want) <= 2, "x = {x:e}: {got:e} vs {want:e}");
         }
 
         #[test]
         fn exp_matches_std_on_the_force_range(x in -60.0f64..20.0) {
             let (got, want) = (exp(x), x.exp());
-            prop_assert!(ulps(got, want) <= 1, "x = {x:e}: {got:e} vs {want:e}");
+            prop_assert!(ulps(got, want) <= 2, "x = {x:e}: {got:e} vs {want:e}");
         }
     }
 
@@ -148,8 +153,32 @@ mod tests {
         fn four_lanes_match_std(x in prop::array::uniform4(-45.0f64..709.7)) {
             let v = expm1_lanes(x);
             for i in 0..4 {
-                prop_assert!(ulps(v[i], x[i].exp_m1()) <= 1, "x = {:e}: {:e}", x[i], v[i]);
+                prop_assert!(ulps(v[i], x[i].exp_m1()) <= 2, "x = {:e}: {:e}", x[i], v[i]);
             }
+        }
+    }
+
+    /// A dense grid: never more than 2 ulp off, and 1 ulp off at most for nearly all
+    /// arguments (2 ulp for ~0.13 % of [−1, 1], where the reduction's k = ±1 leaves
+    /// |r| near ln2/2; none above x = 5).
+    #[test]
+    fn dense_grid_error_in_ulps() {
+        for (lo, hi, allowed_two) in [(-1.0, 1.0, 0.003), (-45.0, 5.0, 0.001), (5.0, 709.0, 0.0)] {
+            let n = 400_000;
+            let (mut worst, mut two) = (0, 0);
+            for j in 0..n {
+                let x: f64 = lo + (hi - lo) * (j as f64 + 0.5) / n as f64;
+                for u in [ulps(expm1(x), x.exp_m1()), ulps(exp(x), x.exp())] {
+                    worst = worst.max(u);
+                    two += usize::from(u > 1);
+                }
+            }
+            assert!(worst <= 2, "[{lo}, {hi}]: {worst} ulp");
+            let share = two as f64 / (2 * n) as f64;
+            assert!(
+                share <= allowed_two,
+                "[{lo}, {hi}]: {share} of values 2 ulp off"
+            );
         }
     }
 
