@@ -409,8 +409,10 @@ fn span_kernel<const MOVING_PROXIMAL: bool, const ANKLE: bool, const SUBTALAR: b
     let sign = if MOVING_PROXIMAL { 0.0 } else { -1.0 };
     for i in 0..LANES {
         let s = [0, 1, 2].map(|k| pb[k][i] - pa[k][i]);
-        let len = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
-        let inv = 1.0 / len;
+        let len_squared = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+        let len = len_squared.sqrt();
+        // √x / x: the division runs alongside the square root instead of after it.
+        let inv = len * (1.0 / len_squared);
         let e = s.map(|v| v * inv);
         // The tension pulls the distal end back along −e: its moment about r is −(pb − r) × e.
         let b = [pb[0][i] - r.x, pb[1][i] - r.y, pb[2][i] - r.z];
