@@ -47,9 +47,15 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let k = shifted - ROUNDING;
     let r = (x - k * PIO2_HI) - k * PIO2_LO;
     let r2 = r * r;
-    let sin_poly = SIN[1..].iter().fold(SIN[0], |p, &c| p * r2 + c);
+    // Estrin's scheme in r² (three dependent multiply-adds instead of seven: the pose waits
+    // on this chain). `SIN[7 - n]` and `COS[6 - n]` are the coefficients of r²ⁿ.
+    let (r4, s, c) = (r2 * r2, |n: usize| SIN[7 - n], |n: usize| COS[6 - n]);
+    let r8 = r4 * r4;
+    let sin_poly = ((s(0) + s(1) * r2) + (s(2) + s(3) * r2) * r4)
+        + ((s(4) + s(5) * r2) + (s(6) + s(7) * r2) * r4) * r8;
     let sin_r = r + r * r2 * sin_poly;
-    let cos_poly = COS[1..].iter().fold(COS[0], |p, &c| p * r2 + c);
+    let cos_poly =
+        ((c(0) + c(1) * r2) + (c(2) + c(3) * r2) * r4) + ((c(4) + c(5) * r2) + c(6) * r4) * r8;
     // 1 − r²/2 with its rounding error carried into the small terms (as fdlibm's kernel).
     let half = 0.5 * r2;
     let w = 1.0 - half;
