@@ -216,6 +216,47 @@ proptest! {
     }
 }
 
+fn many_knots_strategy() -> impl Strategy<Value = (Vec<f64>, Vec<f64>)> {
+    (2usize..40).prop_flat_map(|n| {
+        (
+            prop::collection::vec(0.01f64..2.0, n),
+            prop::collection::vec(-5.0f64..5.0, n),
+        )
+            .prop_map(|(gaps, y)| {
+                let x = gaps.iter().scan(-10.0, |acc, g| {
+                    *acc += g;
+                    Some(*acc)
+                });
+                (x.collect(), y)
+            })
+    })
+}
+
+proptest! {
+    /// The lane evaluation (a fixed-size padded knot count up to 16 knots, the plain count
+    /// beyond) gives `eval`'s bits at random points, at the knots themselves, outside the
+    /// range, at ±∞ and NaN.
+    #[test]
+    fn spline_lanes_match_eval_bit_for_bit(
+        (x, y) in many_knots_strategy(),
+        at in prop::array::uniform4(-15.0f64..70.0),
+        knot in 0usize..40,
+    ) {
+        let s = NaturalCubicSpline::new(x.clone(), y).unwrap();
+        let on_knot = x[knot % x.len()];
+        for probe in [at, [on_knot, f64::INFINITY, f64::NEG_INFINITY, f64::NAN]] {
+            let lanes = s.eval_lanes(probe);
+            for i in 0..4 {
+                let want = s.eval(probe[i]);
+                prop_assert!(
+                    lanes[i].to_bits() == want.to_bits() || (lanes[i].is_nan() && want.is_nan()),
+                    "{} knots, x = {}: {} vs {}", x.len(), probe[i], lanes[i], want
+                );
+            }
+        }
+    }
+}
+
 // ---------------------------------------------------------------- force-velocity
 
 #[test]

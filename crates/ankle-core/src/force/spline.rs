@@ -23,7 +23,13 @@ pub struct NaturalCubicSpline {
     cubic: Vec<[f64; 5]>,
     /// Slopes of the linear extrapolation below the first and above the last knot.
     end_slopes: [f64; 2],
+    /// The knots padded with +∞ to [`LANE_KNOTS`] (when there are at most that many), for the
+    /// lane kernel's fixed-size knot count.
+    lane_knots: Option<[f64; LANE_KNOTS]>,
 }
+
+/// Knots the lane kernel counts in a fixed-size, fully unrolled loop.
+const LANE_KNOTS: usize = 16;
 
 /// The serialised form of a spline: its knots.
 #[derive(Serialize, Deserialize)]
@@ -98,12 +104,15 @@ impl NaturalCubicSpline {
                 [w[0], y[i], slope, 0.5 * m[i], (m[i + 1] - m[i]) / (6.0 * h)]
             })
             .collect();
+        let lane_knots = (x.len() <= LANE_KNOTS)
+            .then(|| std::array::from_fn(|i| x.get(i).copied().unwrap_or(f64::INFINITY)));
         let mut spline = Self {
             x,
             y,
             m,
             cubic,
             end_slopes: [0.0; 2],
+            lane_knots,
         };
         spline.end_slopes = [spline.slope_at_first(), spline.slope_at_last()];
         Ok(spline)
@@ -178,12 +187,18 @@ impl NaturalCubicSpline {
     pub fn eval_lanes<const L: usize>(&self, x: [f64; L]) -> [f64; L] {
         let n = self.x.len();
         // Counted in doubles: a compare-and-add per knot and lane, which vectorises.
-        let mut count = [0.0f64; L];
-        for &k in &self.x {
-            for i in 0..L {
-                count[i] += if x[i] >= k { 1.0 } else { 0.0 };
+        let count = match &self.lane_knots {
+            Some(knots) => count_fixed(knots, x),
+            None => {
+                let mut count = [0.0f64; L];
+                for &k in &self.x {
+                    for i in 0..L {
+                        count[i] += if x[i] >= k { 1.0 } else { 0.0 };
+                    }
+                }
+                count
             }
-        }
+        };
         let (x0, xn) = (self.x[0], self.x[n - 1]);
         let (y0, yn) = (self.y[0], self.y[n - 1]);
         let (left, right) = (self.end_slope_left(), self.end_slope_right());
@@ -254,4 +269,21 @@ fn natural_second_derivatives(x: &[f64], y: &[f64]) -> Vec<f64> {
         m[i] = d_prime[i] - c_prime[i] * m[i + 1];
     }
     m
+}
+
+/// Knots at or below x in every lane, in four partial counts (exact: small whole numbers) so
+/// the additions form four short chains instead of one long one; +∞ padding counts nothing
+/// (except at x = +∞, which lands above the last knot either way).
+#[inline(always)]
+fn count_fixed<const L: usize>(knots: &[f64; LANE_KNOTS], x: [f64; L]) -> [f64; L] {
+    let mut partial = [[0.0f64; L]; 4];
+    for q in 0..LANE_KNOTS / 4 {
+        for (j, p) in partial.iter_mut().enumerate() {
+            let k = knots[4 * q + j];
+            for i in 0..L {
+                p[i] += if x[i] >= k { 1.0 } else { 0.0 };
+            }
+        }
+    }
+    std::array::from_fn(|i| (partial[0][i] + partial[1][i]) + (partial[2][i] + partial[3][i]))
 }
