@@ -206,8 +206,8 @@ impl NaturalCubicSpline {
         let mut out = [0.0; L];
         for i in 0..L {
             let v = x[i];
-            // SAFETY: the count is a whole number in [0, n], so it converts exactly (one
-            // instruction instead of `as`'s saturating conversion).
+            // SAFETY: the count is a whole number in [0, max(n, LANE_KNOTS)], so it converts
+            // exactly (one instruction instead of `as`'s saturating conversion).
             let count = unsafe { count[i].to_int_unchecked::<i64>() };
             // NaN counts no knot: interval 0, and the value stays NaN.
             let k = (count.clamp(1, last) - 1) as usize;
