@@ -421,12 +421,19 @@ fn span_kernel<const MOVING_PROXIMAL: bool, const ANKLE: bool, const SUBTALAR: b
             b[2] * e[0] - b[0] * e[2],
             b[0] * e[1] - b[1] * e[0],
         ];
-        let along = |u: &Vector3<f64>, w: &Vector3<f64>| {
-            u.x * mb[0] + u.y * mb[1] + u.z * mb[2] + w.x * e[0] + w.y * e[1] + w.z * e[2]
+        // ∂l/∂q_j = u_j·(b × e) + w_j·e = (s·(u_j × b + w_j)) / l: formed before the square
+        // root is ready, then one product with 1/l (not a chain through e and b × e).
+        let rate = |u: &Vector3<f64>, w: &Vector3<f64>| {
+            let g = [
+                u.y * b[2] - u.z * b[1] + w.x,
+                u.z * b[0] - u.x * b[2] + w.y,
+                u.x * b[1] - u.y * b[0] + w.z,
+            ];
+            ((s[0] * g[0] + s[1] * g[1]) + s[2] * g[2]) * inv
         };
         o.length[i] = len;
-        o.dl_dqa[i] = if ANKLE { along(&ua, &wa) } else { 0.0 };
-        o.dl_dqs[i] = if SUBTALAR { along(&us, &ws) } else { 0.0 };
+        o.dl_dqa[i] = if ANKLE { rate(&ua, &wa) } else { 0.0 };
+        o.dl_dqs[i] = if SUBTALAR { rate(&us, &ws) } else { 0.0 };
         for (m, v) in o.moment.iter_mut().zip(mb) {
             m[i] = sign * v;
         }
