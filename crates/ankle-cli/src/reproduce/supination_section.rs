@@ -1,0 +1,157 @@
+//! Experiment 3 (supination): its CSV file, figure and report section.
+
+use std::fmt::Write as _;
+
+use super::*;
+
+pub(super) fn write_supination(
+    out: &Path,
+    s: &supination::SupinationResult,
+    md: &mut String,
+) -> Result<(), AnkleError> {
+    let mut header = h(&[
+        "time",
+        "target_x_deg",
+        "target_y_deg",
+        "target_z_deg",
+        "euler_x_deg",
+        "euler_y_deg",
+        "euler_z_deg",
+        "qa_deg",
+        "qs_deg",
+        "required_moment_x",
+        "required_moment_y",
+        "required_moment_z",
+    ]);
+    let mut cols = vec![s.time.clone()];
+    for i in 0..3 {
+        cols.push(s.target_euler.iter().map(|e| e[i].to_degrees()).collect());
+    }
+    for i in 0..3 {
+        cols.push(s.euler.iter().map(|e| e[i].to_degrees()).collect());
+    }
+    cols.push(deg(&s.qa));
+    cols.push(deg(&s.qs));
+    for i in 0..3 {
+        cols.push(s.required_moment.iter().map(|m| m[i]).collect());
+    }
+    for (n, f) in s.ligament_names.iter().zip(&s.forces) {
+        header.push(format!("{n}_force"));
+        cols.push(f.clone());
+    }
+    csv(&out.join("supination_ligaments.csv"), &header, &cols)?;
+    let mut pa = Panel::new(
+        "(a) Ligament tensions (lateral ligaments solid, others dashed)",
+        "time (s)",
+        "tension (N)",
+    );
+    for (i, (n, f)) in s.ligament_names.iter().zip(&s.forces).enumerate() {
+        let ser = Series::new(n.clone(), s.time.clone(), f.clone(), i);
+        pa = pa.with(if supination::LATERAL.contains(&n.as_str()) {
+            ser
+        } else {
+            ser.dashed()
+        });
+    }
+    let mut pb = Panel::new(
+        "(b) Foot orientation: requested (dashed) and reached",
+        "time (s)",
+        "foot Euler angle (deg)",
+    );
+    let ax = ["X (dorsiflexion +)", "Y (inversion +)", "Z (adduction +)"];
+    for i in 0..3 {
+        pb = pb.with(Series::new(
+            format!("reached {}", ax[i]),
+            s.time.clone(),
+            s.euler.iter().map(|e| e[i].to_degrees()).collect(),
+            i,
+        ));
+        pb = pb.with(
+            Series::new(
+                format!("requested {}", ax[i]),
+                s.time.clone(),
+                s.target_euler.iter().map(|e| e[i].to_degrees()).collect(),
+                i,
+            )
+            .dashed(),
+        );
+    }
+    svg(
+        &out.join("supination_ligaments.svg"),
+        "Experiment 3: ligament tensions along a supination (paper Fig. 5)",
+        &[pa, pb],
+        2,
+        (760, 540),
+    )?;
+    let cfg = supination::SupinationConfig::default();
+    let end = s
+        .euler
+        .last()
+        .copied()
+        .unwrap_or([f64::NAN; 3])
+        .map(f64::to_degrees);
+    let _ = writeln!(
+        md,
+        "## 3. Ligament tensions along a supination (paper Fig. 5)\n"
+    );
+    let _ = writeln!(
+        md,
+        "**Method.** Prescribed motion from neutral towards the Euler angles (X, Y, Z) = \
+         ({:+.0}°, {:+.0}°, {:+.0}°) — plantarflexion, inversion, adduction — along a quintic \
+         smooth step over {:.0} s, then held for {:.1} s. The joint angles are found by inverse \
+         kinematics of every sample; two hinges cannot reach every orientation, and the largest \
+         residual angle is **{:.2}°** (reached at the end: X {:+.1}°, Y {:+.1}°, Z {:+.1}°). \
+         Muscles are relaxed (the paper does not give its activations); the ligament Maxwell \
+         branches and muscle fibres are integrated along the motion; gravity on.\n",
+        cfg.target_deg[0],
+        cfg.target_deg[1],
+        cfg.target_deg[2],
+        cfg.duration,
+        cfg.hold,
+        s.ik_residual.to_degrees(),
+        end[0],
+        end[1],
+        end[2]
+    );
+    md.push_str(
+        "| ligament | group | peak tension (N) | tension at end (N) |\n|---|---|---|---|\n",
+    );
+    for (n, f) in s.ligament_names.iter().zip(&s.forces) {
+        let g = if supination::LATERAL.contains(&n.as_str()) {
+            "lateral"
+        } else if supination::MEDIAL.contains(&n.as_str()) {
+            "medial"
+        } else {
+            "other"
+        };
+        let _ = writeln!(
+            md,
+            "| {n} | {g} | {:.1} | {:.1} |",
+            f.iter().cloned().fold(0.0, f64::max),
+            f.last().copied().unwrap_or(f64::NAN)
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n![Experiment 3](supination_ligaments.svg)\n\nData: `supination_ligaments.csv`.\n"
+    );
+    check_table(md, &s.checks);
+    let capped: Vec<&String> = s
+        .ligament_names
+        .iter()
+        .zip(&s.forces)
+        .filter(|(_, f)| f.iter().any(|v| *v >= 699.999))
+        .map(|(n, _)| n)
+        .collect();
+    if !capped.is_empty() {
+        let _ =
+            writeln!(
+            md,
+            "**Finding.** {} reach(es) the 700 N force cap of the paper along this trajectory: \
+             the ligament is strained far beyond its toe region at this supination, which is a \
+             property of the model's ligament geometry and stiffness to look at.\n",
+            capped.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
+        );
+    }
+    Ok(())
+}
