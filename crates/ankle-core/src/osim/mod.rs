@@ -354,14 +354,6 @@ pub fn import_with(xml: &str, opts: &ImportOptions) -> Result<(ModelSpec, Import
     let bodies = bodies_spec(model, &pose, &c, &ankle_centre)?;
 
     // ---- muscles
-    let frame_of = |b: &str| -> Option<&'static str> {
-        match b {
-            "tibia_r" | "femur_r" => Some("tibia"),
-            "talus_r" => Some("talus"),
-            "calcn_r" | "toes_r" => Some("foot"),
-            _ => None,
-        }
-    };
     let foot_coords: Vec<String> = [ankle, subtalar, mtp]
         .iter()
         .flat_map(|j| j.coordinates.iter().map(|c| c.0.clone()))
@@ -452,90 +444,17 @@ pub fn import_with(xml: &str, opts: &ImportOptions) -> Result<(ModelSpec, Import
                     .into(),
             });
         }
+        let at = PointContext {
+            knee_coord: knee_coord.as_ref(),
+            knee_q,
+            q: &q,
+            to_o: &to_o,
+        };
         let mut path = Vec::new();
         for p in &pts {
-            let kind = p.tag_name().name();
-            let pname = name_of(*p);
-            let b = last(text(*p, "socket_parent_frame").unwrap_or("")).to_string();
-            let mut loc = vec3_of(*p, "location").unwrap_or_else(|_| Vector3::zeros());
-            let mut note = String::new();
-            match kind {
-                "PathPoint" => {}
-                "ConditionalPathPoint" => {
-                    let cname = last(text(*p, "socket_coordinate").unwrap_or("")).to_string();
-                    let r = floats_of(*p, "range")?;
-                    let v = q(&cname);
-                    if Some(&cname) != knee_coord.as_ref() {
-                        report.unsupported.push(Unsupported {
-                            name: format!("{fname}/{pname}"),
-                            kind: kind.into(),
-                            why: format!(
-                                "conditional on {cname}, not the knee: evaluated once at \
-                                 {cname} = {v} rad"
-                            ),
-                        });
-                    }
-                    if !(r[0] <= v && v <= r[1]) {
-                        continue;
-                    }
-                    note = format!(
-                        " (conditional point, active for {cname} in [{}, {}] rad)",
-                        r[0], r[1]
-                    );
-                }
-                "MovingPathPoint" => {
-                    let mut coords = Vec::new();
-                    for (k, tag) in ["x_location", "y_location", "z_location"]
-                        .iter()
-                        .enumerate()
-                    {
-                        if let Some(fnode) =
-                            child(*p, tag).and_then(|n| n.children().find(|c| c.is_element()))
-                        {
-                            let func = parse_func(fnode)?;
-                            let cn =
-                                last(text(*p, &format!("socket_{tag}_coordinate")).unwrap_or(""))
-                                    .to_string();
-                            loc[k] = func.eval(q(&cn));
-                            coords.push(cn);
-                        }
-                    }
-                    let off_knee: Vec<&String> = coords
-                        .iter()
-                        .filter(|c| Some(*c) != knee_coord.as_ref())
-                        .collect();
-                    if !off_knee.is_empty() {
-                        report.unsupported.push(Unsupported {
-                            name: format!("{fname}/{pname}"),
-                            kind: kind.into(),
-                            why: format!(
-                                "moves with {off_knee:?}, which this model does not have as a \
-                                 path coordinate: fixed at its position for the import pose"
-                            ),
-                        });
-                    }
-                    note = " (moving point evaluated at the import pose)".into();
-                }
-                other => {
-                    return Err(err(format!(
-                        "{fname}: path point class {other} is not supported"
-                    )))
-                }
+            if let Some(point) = path_point(*p, &fname, &at, &mut report)? {
+                path.push(point);
             }
-            let pos = to_o(&b, &loc).expect("body checked above");
-            let frame = frame_of(&b).expect("body checked above");
-            let what = if b == "femur_r" {
-                format!(
-                    "{pname} on femur_r, moved into tibia_r at knee angle {knee_q:.6} rad (knee CustomJoint){note}"
-                )
-            } else {
-                format!("{pname} on {b}{note}")
-            };
-            path.push(PathPointSpec {
-                frame: frame.into(),
-                position: sv(pos, what),
-                notes: None,
-            });
         }
         let spec = muscle_spec(f, class, &fname, path, &mut report)?;
         report.muscles.push(fname);

@@ -138,3 +138,118 @@ pub(super) fn muscle_spec(
         notes: None,
     })
 }
+
+/// A body point (body name, position in the body) in `O` at the import pose.
+pub(super) type ToO<'a> = &'a dyn Fn(&str, &Vector3<f64>) -> Option<Vector3<f64>>;
+
+/// What a path point needs from the import pose: coordinate values, the knee coordinate and
+/// angle, and the map of a body point into `O`.
+pub(super) struct PointContext<'a> {
+    pub(super) knee_coord: Option<&'a String>,
+    pub(super) knee_q: f64,
+    pub(super) q: &'a dyn Fn(&str) -> f64,
+    pub(super) to_o: ToO<'a>,
+}
+
+/// This model's frame carrying an OpenSim body (femur points are moved into the tibia).
+pub(super) fn frame_of(b: &str) -> Option<&'static str> {
+    match b {
+        "tibia_r" | "femur_r" => Some("tibia"),
+        "talus_r" => Some("talus"),
+        "calcn_r" | "toes_r" => Some("foot"),
+        _ => None,
+    }
+}
+
+/// One path point of muscle `fname` in `O` at the import pose; `None` for a conditional point
+/// that is inactive there. Moving points and points conditional on other coordinates than
+/// the knee are evaluated once and listed in the report.
+pub(super) fn path_point(
+    p: Node,
+    fname: &str,
+    at: &PointContext,
+    report: &mut ImportReport,
+) -> Result<Option<PathPointSpec>> {
+    let kind = p.tag_name().name();
+    let pname = name_of(p);
+    let b = last(text(p, "socket_parent_frame").unwrap_or("")).to_string();
+    let mut loc = vec3_of(p, "location").unwrap_or_else(|_| Vector3::zeros());
+    let mut note = String::new();
+    match kind {
+        "PathPoint" => {}
+        "ConditionalPathPoint" => {
+            let cname = last(text(p, "socket_coordinate").unwrap_or("")).to_string();
+            let r = floats_of(p, "range")?;
+            let v = (at.q)(&cname);
+            if Some(&cname) != at.knee_coord {
+                report.unsupported.push(Unsupported {
+                    name: format!("{fname}/{pname}"),
+                    kind: kind.into(),
+                    why: format!(
+                        "conditional on {cname}, not the knee: evaluated once at \
+                         {cname} = {v} rad"
+                    ),
+                });
+            }
+            if !(r[0] <= v && v <= r[1]) {
+                return Ok(None);
+            }
+            note = format!(
+                " (conditional point, active for {cname} in [{}, {}] rad)",
+                r[0], r[1]
+            );
+        }
+        "MovingPathPoint" => {
+            let mut coords = Vec::new();
+            for (k, tag) in ["x_location", "y_location", "z_location"]
+                .iter()
+                .enumerate()
+            {
+                if let Some(fnode) =
+                    child(p, tag).and_then(|n| n.children().find(|c| c.is_element()))
+                {
+                    let func = parse_func(fnode)?;
+                    let cn = last(text(p, &format!("socket_{tag}_coordinate")).unwrap_or(""))
+                        .to_string();
+                    loc[k] = func.eval((at.q)(&cn));
+                    coords.push(cn);
+                }
+            }
+            let off_knee: Vec<&String> = coords
+                .iter()
+                .filter(|c| Some(*c) != at.knee_coord)
+                .collect();
+            if !off_knee.is_empty() {
+                report.unsupported.push(Unsupported {
+                    name: format!("{fname}/{pname}"),
+                    kind: kind.into(),
+                    why: format!(
+                        "moves with {off_knee:?}, which this model does not have as a \
+                         path coordinate: fixed at its position for the import pose"
+                    ),
+                });
+            }
+            note = " (moving point evaluated at the import pose)".into();
+        }
+        other => {
+            return Err(err(format!(
+                "{fname}: path point class {other} is not supported"
+            )))
+        }
+    }
+    let pos = (at.to_o)(&b, &loc).expect("body checked above");
+    let frame = frame_of(&b).expect("body checked above");
+    let what = if b == "femur_r" {
+        format!(
+            "{pname} on femur_r, moved into tibia_r at knee angle {:.6} rad (knee CustomJoint){note}",
+ at.knee_q
+        )
+    } else {
+        format!("{pname} on {b}{note}")
+    };
+    Ok(Some(PathPointSpec {
+        frame: frame.into(),
+        position: sv(pos, what),
+        notes: None,
+    }))
+}
