@@ -1,9 +1,11 @@
-//! Which build of the lane kernels (muscles, element paths) runs: AVX-512, AVX2 or portable.
+//! Which build of the lane kernels (muscles, element paths) and of Radau's state-length loops
+//! runs: AVX-512, AVX2 or portable.
 //! All three run the same operations without fused multiply-add, so their results are bit for
 //! bit the same; the wider builds only keep more values in registers.
 
-/// A vector instruction set the lane kernels are compiled for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// A vector instruction set the lane kernels are compiled for, narrowest first (the order
+/// `detect_up_to` compares by).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Simd {
     Portable,
     /// x86-64 AVX2 (256-bit vectors, 16 registers).
@@ -16,10 +18,7 @@ impl Simd {
     /// The widest build this CPU runs (std caches the CPU's answer).
     #[inline]
     pub fn detect() -> Self {
-        [Self::Avx512, Self::Avx2]
-            .into_iter()
-            .find(|s| s.is_supported())
-            .unwrap_or(Self::Portable)
+        Self::detect_up_to(Self::Avx512)
     }
 
     /// The widest build this CPU runs up to `widest`. Loops over whole state vectors take
@@ -29,17 +28,8 @@ impl Simd {
     pub fn detect_up_to(widest: Self) -> Self {
         [Self::Avx512, Self::Avx2]
             .into_iter()
-            .filter(|&s| s.rank() <= widest.rank())
-            .find(|s| s.is_supported())
+            .find(|&s| s <= widest && s.is_supported())
             .unwrap_or(Self::Portable)
-    }
-
-    fn rank(self) -> u8 {
-        match self {
-            Self::Portable => 0,
-            Self::Avx2 => 1,
-            Self::Avx512 => 2,
-        }
     }
 
     /// Every build this CPU runs, widest first (for tests that compare them).

@@ -417,16 +417,14 @@ impl Radau5 {
     #[inline(always)]
     fn newton_update_portable(&mut self) {
         let n = self.n;
-        {
-            let (z1, z2, z3) = (&mut self.z1[..n], &mut self.z2[..n], &mut self.z3[..n]);
-            let (f1, f2, f3) = (&mut self.f1[..n], &mut self.f2[..n], &mut self.f3[..n]);
-            for i in 0..n {
-                let (g1, g2, g3) = (f1[i] + z1[i], f2[i] + z2[i], f3[i] + z3[i]);
-                (f1[i], f2[i], f3[i]) = (g1, g2, g3);
-                z1[i] = T11 * g1 + T12 * g2 + T13 * g3;
-                z2[i] = T21 * g1 + T22 * g2 + T23 * g3;
-                z3[i] = T31 * g1 + g2;
-            }
+        let (z1, z2, z3) = (&mut self.z1[..n], &mut self.z2[..n], &mut self.z3[..n]);
+        let (f1, f2, f3) = (&mut self.f1[..n], &mut self.f2[..n], &mut self.f3[..n]);
+        for i in 0..n {
+            let (g1, g2, g3) = (f1[i] + z1[i], f2[i] + z2[i], f3[i] + z3[i]);
+            (f1[i], f2[i], f3[i]) = (g1, g2, g3);
+            z1[i] = T11 * g1 + T12 * g2 + T13 * g3;
+            z2[i] = T21 * g1 + T22 * g2 + T23 * g3;
+            z3[i] = T31 * g1 + g2;
         }
     }
 
