@@ -118,12 +118,7 @@ pub(super) fn write_active(
     }
     md.push_str("\nGroups:\n\n");
     for (r, c) in a.rules.iter().zip(&a.cases) {
-        let end = c
-            .euler
-            .last()
-            .copied()
-            .unwrap_or([f64::NAN; 3])
-            .map(f64::to_degrees);
+        let end = end_euler_deg(&c.euler);
         let _ = writeln!(
             md,
             "- {r} → {} (end: X {:+.1}°, Y {:+.1}°, Z {:+.1}°)",
@@ -133,13 +128,7 @@ pub(super) fn write_active(
             end[2]
         );
     }
-    let b = a
-        .baseline
-        .euler
-        .last()
-        .copied()
-        .unwrap_or([f64::NAN; 3])
-        .map(f64::to_degrees);
+    let b = end_euler_deg(&a.baseline.euler);
     let _ = writeln!(
         md,
         "- no excitation → end: X {:+.1}°, Y {:+.1}°, Z {:+.1}°\n",

@@ -90,6 +90,15 @@ fn deg(v: &[f64]) -> Vec<f64> {
     v.iter().map(|x| x.to_degrees()).collect()
 }
 
+/// The last foot Euler angles of a run in degrees (NaN for an empty run).
+fn end_euler_deg(euler: &[[f64; 3]]) -> [f64; 3] {
+    euler
+        .last()
+        .copied()
+        .unwrap_or([f64::NAN; 3])
+        .map(f64::to_degrees)
+}
+
 fn fmt(v: f64) -> String {
     if !v.is_finite() {
         "n/a".into()

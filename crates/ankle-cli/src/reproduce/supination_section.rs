@@ -84,12 +84,7 @@ pub(super) fn write_supination(
         (760, 540),
     )?;
     let cfg = supination::SupinationConfig::default();
-    let end = s
-        .euler
-        .last()
-        .copied()
-        .unwrap_or([f64::NAN; 3])
-        .map(f64::to_degrees);
+    let end = end_euler_deg(&s.euler);
     let _ = writeln!(
         md,
         "## 3. Ligament tensions along a supination (paper Fig. 5)\n"
