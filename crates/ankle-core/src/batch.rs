@@ -15,7 +15,7 @@ use crate::inputs::Inputs;
 use crate::integrate::Stats;
 use crate::kinematics::inverse_kinematics;
 use crate::model::Model;
-use crate::output::{columns, Mode};
+use crate::output::{column_count, Mode};
 use crate::simulate::{
     prescribe, simulate, simulate_into, InitialState, Motion, SimulationOptions, SimulationResult,
 };
@@ -187,7 +187,7 @@ pub struct ForwardBatch<'a> {
 impl ForwardBatch<'_> {
     /// Values per trajectory in the output buffer (`times × columns`).
     pub fn stride(&self) -> usize {
-        self.times.len() * columns(self.model, Mode::Forward).len()
+        self.times.len() * column_count(self.model, Mode::Forward)
     }
 
     /// Trajectory `i` into `out` (`times × columns`), exactly as [`crate::simulate::simulate`]
@@ -238,7 +238,7 @@ pub struct PrescribedBatch<'a> {
 
 impl PrescribedBatch<'_> {
     pub fn stride(&self) -> usize {
-        self.times.len() * columns(self.model, Mode::Prescribed).len()
+        self.times.len() * column_count(self.model, Mode::Prescribed)
     }
 
     /// Trajectory `i` into `out`, exactly as [`crate::simulate::prescribe`] computes it.

@@ -57,6 +57,12 @@ pub fn columns(model: &Model, mode: Mode) -> Vec<String> {
     c
 }
 
+/// `columns(model, mode).len()` without building the names (simulations need only the width).
+pub fn column_count(model: &Model, mode: Mode) -> usize {
+    let required = if mode == Mode::Prescribed { 5 } else { 0 };
+    13 + required + model.n_ligaments() + 3 * model.n_muscles()
+}
+
 /// Unit of a column, by name.
 pub fn unit_of(column: &str) -> &'static str {
     if column == "time" {
@@ -128,5 +134,23 @@ pub fn fill_row(
     for a in activations {
         row[k] = *a;
         k += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn column_count_is_the_number_of_names() {
+        let mut model = Model::default_model();
+        for _ in 0..3 {
+            for mode in [Mode::Forward, Mode::Prescribed] {
+                assert_eq!(column_count(&model, mode), columns(&model, mode).len());
+            }
+            // Fewer elements of each kind, so each term of the count is checked.
+            model.ligaments.pop();
+            model.muscles.truncate(model.muscles.len() - 2);
+        }
     }
 }

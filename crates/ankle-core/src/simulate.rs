@@ -8,7 +8,7 @@ use crate::inputs::Inputs;
 use crate::integrate::{solve, Method, OdeSystem, Options, Problem, Stats};
 use crate::kinematics::{inverse_kinematics, pose};
 use crate::model::Model;
-use crate::output::{columns, fill_row, Mode};
+use crate::output::{column_count, columns, fill_row, Mode};
 use crate::path;
 use crate::system::{solve2, AnkleSystem, StateLayout};
 
@@ -227,7 +227,7 @@ pub fn simulate_into(
     check_times(t_out)?;
     inputs.validate(model.n_muscles())?;
     options.integrator.validate()?;
-    let width = columns(model, Mode::Forward).len();
+    let width = column_count(model, Mode::Forward);
     if data.len() != t_out.len() * width {
         return Err(AnkleError::input("output buffer", "has the wrong size"));
     }

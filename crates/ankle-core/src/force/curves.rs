@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::exp::expm1;
+use super::exp::{expm1, expm1_lanes};
 use super::spline::NaturalCubicSpline;
 use crate::error::{AnkleError, Result};
 
@@ -200,15 +200,18 @@ impl ExpCurve {
         }
     }
 
-    /// Written so that NaN propagates instead of reading as a slack element; expm1 keeps the
-    /// toe region accurate at tiny strains.
-    #[inline]
-    pub(crate) fn value(&self, s: f64) -> f64 {
-        if s <= 0.0 {
-            0.0
-        } else {
-            expm1(self.rate * s) * self.scale
-        }
+    /// f(s) in every lane. Written so that NaN propagates instead of reading as a slack
+    /// element; expm1 keeps the toe region accurate at tiny strains.
+    #[inline(always)]
+    pub(crate) fn value_lanes<const L: usize>(&self, s: [f64; L]) -> [f64; L] {
+        let em1 = expm1_lanes(s.map(|s| self.rate * s));
+        std::array::from_fn(|i| {
+            if s[i] <= 0.0 {
+                0.0
+            } else {
+                em1[i] * self.scale
+            }
+        })
     }
 
     /// Value and derivative d f/ds.

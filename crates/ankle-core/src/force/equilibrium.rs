@@ -12,6 +12,9 @@ pub const SLACK_MARGIN: f64 = 1e-4;
 /// Number of scan intervals in [`static_equilibrium_fiber_length`] (resolution of root picking).
 const EQUILIBRIUM_SCAN_INTERVALS: usize = 256;
 
+/// Scan points evaluated together (one lane each).
+const SCAN_LANES: usize = 4;
+
 /// Fibre length at which the fibre is in static equilibrium with the tendon (ṽ = 0):
 /// F_t = (a Fmax f_l + Fmax f_pe) cos θ.
 ///
@@ -52,15 +55,8 @@ pub fn static_equilibrium_fiber_length(
     }
     let a = activation.max(0.0);
     let k = MuscleConstants::new(p, c);
-    let h = k.mtu.thickness;
-    // Tendon minus fibre force along the path, over Fmax, at ṽ = 0.
-    let residual = |l_ce: f64| {
-        let cos = ((l_ce - h) * (l_ce + h)).sqrt() / l_ce;
-        let f_t = k.tendon.value(k.mtu.tendon_strain(mtu_length, l_ce * cos));
-        let l_norm = l_ce * k.mtu.inv_optimal_fiber_length;
-        let f_fibre = a * c.force_length(l_norm) + k.passive.value(l_norm - 1.0);
-        f_t - f_fibre * cos
-    };
+    let residual = |l_ce: f64| residual_lanes(&k, c, mtu_length, a, [l_ce])[0];
+    let scan_residuals = |l_ce: [f64; SCAN_LANES]| residual_lanes(&k, c, mtu_length, a, l_ce);
     let l_min = p.min_fiber_length();
     let along_slack = mtu_length - p.tendon_slack_length;
     if along_slack <= l_min * p.cos_pennation(l_min) {
@@ -76,7 +72,7 @@ pub fn static_equilibrium_fiber_length(
     if r_min <= 0.0 {
         return Ok(l_min);
     }
-    let l_slack = along_slack.hypot(h);
+    let l_slack = along_slack.hypot(k.mtu.thickness);
     // A root with the tendon (nearly) at slack and nothing to balance: every fibre a little
     // longer balances too; take one SLACK_MARGIN longer, so the state does not start on the
     // tendon's slack kink (where an implicit integrator's simplified Newton iteration fails).
@@ -96,24 +92,30 @@ pub fn static_equilibrium_fiber_length(
     } else {
         1
     };
-    let (mut l0, mut r0) = (l_min, r_min);
-    for i in 1..=intervals {
-        let l1 = if i == intervals {
+    let scan_point = |i: usize| {
+        if i >= intervals {
             l_slack
         } else {
             l_min + (l_slack - l_min) * (i as f64 / intervals as f64)
-        };
-        let r1 = residual(l1);
-        if !r1.is_finite() {
-            return Err(fail(format!(
-                "non-finite force at fibre length {l1} m: {}",
-                describe()
-            )));
         }
-        if r1 <= 0.0 {
-            return Ok(off_slack_kink(bisect(&residual, l0, r0, l1, r1)));
+    };
+    let (mut l0, mut r0) = (l_min, r_min);
+    // SCAN_LANES points per evaluation, then in order as a one-at-a-time scan would see them.
+    for first in (1..=intervals).step_by(SCAN_LANES) {
+        let points: [f64; SCAN_LANES] = std::array::from_fn(|j| scan_point(first + j));
+        let values = scan_residuals(points);
+        for (&l1, &r1) in points.iter().zip(&values).take(intervals + 1 - first) {
+            if !r1.is_finite() {
+                return Err(fail(format!(
+                    "non-finite force at fibre length {l1} m: {}",
+                    describe()
+                )));
+            }
+            if r1 <= 0.0 {
+                return Ok(off_slack_kink(bracketed_root(&residual, l0, r0, l1, r1)));
+            }
+            (l0, r0) = (l1, r1);
         }
-        (l0, r0) = (l1, r1);
     }
     // At l_slack the tendon force is zero up to round-off, so a positive residual there is
     // round-off of a tendon exactly at slack with no fibre force to balance.
@@ -127,29 +129,191 @@ pub fn static_equilibrium_fiber_length(
     )))
 }
 
-/// Bisection on [l0, l1] with r(l0) > 0 ≥ r(l1), to round-off.
-fn bisect(r: &impl Fn(f64) -> f64, mut l0: f64, mut r0: f64, mut l1: f64, mut r1: f64) -> f64 {
+/// Tendon minus fibre force along the path, over Fmax, at ṽ = 0, at fibre lengths `l_ce`:
+/// the same operations in every lane, so the scan's lanes and single values agree bit for bit.
+#[inline(always)]
+fn residual_lanes<const L: usize>(
+    k: &MuscleConstants,
+    c: &MuscleCurves,
+    mtu_length: f64,
+    activation: f64,
+    l_ce: [f64; L],
+) -> [f64; L] {
+    let h = k.mtu.thickness;
+    let cos: [f64; L] = std::array::from_fn(|i| ((l_ce[i] - h) * (l_ce[i] + h)).sqrt() / l_ce[i]);
+    let strain: [f64; L] =
+        std::array::from_fn(|i| k.mtu.tendon_strain(mtu_length, l_ce[i] * cos[i]));
+    let l_norm: [f64; L] = std::array::from_fn(|i| l_ce[i] * k.mtu.inv_optimal_fiber_length);
+    let f_t = k.tendon.value_lanes(strain);
+    let f_pe = k.passive.value_lanes(l_norm.map(|l| l - 1.0));
+    let f_l = c.force_length_lanes(l_norm);
+    std::array::from_fn(|i| f_t[i] - (activation * f_l[i] + f_pe[i]) * cos[i])
+}
+
+/// A root of r on [l0, l1] with r(l0) > 0 ≥ r(l1), to round-off: the bracket shrinks until
+/// its ends are adjacent floats and the end with the smaller |r| is returned, as bisection
+/// would. Illinois steps (regula falsi; an end kept twice has its value halved), a step below
+/// a few ulps lengthened to them so the next point lands past the root, and a bisection
+/// whenever three steps did not halve the bracket. On the default model's muscles: 9-11
+/// evaluations after an active muscle's scan, 3-40 over an inactive one's whole range, where
+/// bisection took ~55; never much more than twice bisection's.
+pub(crate) fn bracketed_root(
+    r: &impl Fn(f64) -> f64,
+    mut l0: f64,
+    mut r0: f64,
+    mut l1: f64,
+    mut r1: f64,
+) -> f64 {
     if r1 == 0.0 {
         return l1;
     }
-    for _ in 0..200 {
+    // The values the secant uses (Illinois halves them); r0, r1 stay the true ones.
+    let (mut w0, mut w1) = (r0, r1);
+    // Which end stayed put in the last step (l1: true).
+    let mut kept: Option<bool> = None;
+    // The bracket's width after each of the last three steps, newest first.
+    let mut widths = [f64::INFINITY; 3];
+    for _ in 0..400 {
         let mid = 0.5 * (l0 + l1);
         if mid <= l0 || mid >= l1 {
             break;
         }
-        let rm = r(mid);
-        if rm == 0.0 {
-            return mid;
-        }
-        if rm > 0.0 {
-            (l0, r0) = (mid, rm);
+        let width = l1 - l0;
+        let l = if width > 0.5 * widths[2] {
+            mid
         } else {
-            (l1, r1) = (mid, rm);
+            // From the end with the smaller weighted value.
+            let (end, w_end) = if w1.abs() <= w0.abs() {
+                (l1, w1)
+            } else {
+                (l0, w0)
+            };
+            let step = -w_end * (width / (w1 - w0));
+            let tol = 4.0 * f64::EPSILON * end.abs().max(f64::MIN_POSITIVE);
+            let step = if step.abs() < tol {
+                tol.copysign(step)
+            } else {
+                step
+            };
+            let l = end + step;
+            if l > l0 && l < l1 {
+                l
+            } else {
+                mid
+            }
+        };
+        let rl = r(l);
+        if rl == 0.0 {
+            return l;
         }
+        // A NaN value replaces l1, as in plain bisection.
+        if rl > 0.0 {
+            (l0, r0, w0) = (l, rl, rl);
+            if kept == Some(true) {
+                w1 *= 0.5;
+            }
+            kept = Some(true);
+        } else {
+            (l1, r1, w1) = (l, rl, rl);
+            if kept == Some(false) {
+                w0 *= 0.5;
+            }
+            kept = Some(false);
+        }
+        widths = [l1 - l0, widths[0], widths[1]];
     }
     if r0.abs() <= r1.abs() {
         l0
     } else {
         l1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use std::cell::Cell;
+
+    /// Plain bisection to adjacent floats: the reference `bracketed_root` must match.
+    fn bisection(
+        r: &impl Fn(f64) -> f64,
+        mut l0: f64,
+        mut r0: f64,
+        mut l1: f64,
+        mut r1: f64,
+    ) -> f64 {
+        loop {
+            let mid = 0.5 * (l0 + l1);
+            if mid <= l0 || mid >= l1 {
+                return if r0.abs() <= r1.abs() { l0 } else { l1 };
+            }
+            let rm = r(mid);
+            if rm == 0.0 {
+                return mid;
+            }
+            if rm > 0.0 {
+                (l0, r0) = (mid, rm);
+            } else {
+                (l1, r1) = (mid, rm);
+            }
+        }
+    }
+
+    fn ulps_apart(a: f64, b: f64) -> u64 {
+        (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs()
+    }
+
+    proptest! {
+        /// Decreasing residuals (exponential like a tendon, a cubic with a simple root, a
+        /// nearly triple root): the same root as bisection to a few ulps, at most twice its
+        /// evaluations, and a fraction of them at a simple root.
+        #[test]
+        fn finds_bisections_root_in_fewer_evaluations(
+            root in 0.02f64..0.3,
+            below in 1e-4f64..0.2,
+            above in 1e-4f64..0.2,
+            shape in 0usize..3,
+            stiffness in 1.0f64..200.0,
+        ) {
+            let f = move |l: f64| -> f64 {
+                let d = root - l;
+                match shape {
+                    0 => (stiffness * d).exp_m1(),
+                    1 => d * (1.0 + stiffness * d * d),
+                    _ => d.powi(3) * stiffness + 1e-6 * d,
+                }
+            };
+            let (l0, l1) = (root - below, root + above);
+            let calls = Cell::new(0usize);
+            let counted = |l: f64| {
+                calls.set(calls.get() + 1);
+                f(l)
+            };
+            let fast = bracketed_root(&counted, l0, f(l0), l1, f(l1));
+            let (fast_calls, bisection_calls) = (calls.get(), Cell::new(0usize));
+            let counted = |l: f64| {
+                bisection_calls.set(bisection_calls.get() + 1);
+                f(l)
+            };
+            let slow = bisection(&counted, l0, f(l0), l1, f(l1));
+            prop_assert!(ulps_apart(fast, slow) <= 8, "{fast} vs {slow}");
+            prop_assert!(fast >= l0 && fast <= l1);
+            // (Bisection may hit an exact root at a midpoint and stop early.)
+            prop_assert!(fast_calls <= 2 * bisection_calls.get().max(10), "{fast_calls} evaluations");
+            // A simple root where the slope changes by less than e^6 across the bracket (the
+            // muscles' residuals, once scanned): superlinear, about half bisection's ~55 at most.
+            if shape < 2 && stiffness * (below + above) < 6.0 {
+                prop_assert!(fast_calls <= 30, "{fast_calls} evaluations at a simple root");
+            }
+        }
+    }
+
+    #[test]
+    fn root_at_an_end_or_exactly_hit() {
+        let f = |l: f64| 0.5 - l;
+        assert_eq!(bracketed_root(&f, 0.0, 0.5, 0.5, 0.0), 0.5);
+        // The secant through a line lands on the root at once.
+        assert_eq!(bracketed_root(&f, 0.0, 0.5, 1.0, -0.5), 0.5);
     }
 }
