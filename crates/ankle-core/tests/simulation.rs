@@ -48,33 +48,45 @@ fn both_methods_agree_at_tight_tolerance() {
         moment: vec![0.0, 0.0, 0.0, 2.0, 1.0, 0.0, 2.0, 1.0, 0.0],
     };
     let t = times(0.5, 50);
-    let rtol = 1e-8;
     let init = InitialState::Equilibrium {
         q: Some([0.0, 0.0]),
     };
-    let a = simulate(
-        m,
-        &inputs,
-        &t,
-        &opts(Method::Implicit, rtol, 1e-10, init.clone()),
-    )
-    .unwrap();
-    let b = simulate(m, &inputs, &t, &opts(Method::Rk45, rtol, 1e-10, init)).unwrap();
-    let mut worst = 0.0f64;
-    for name in ["qa", "qs"] {
-        let (x, y) = (a.column(name).unwrap(), b.column(name).unwrap());
-        for k in 0..x.len() {
-            let scale = 1.0 + x[k].abs();
-            worst = worst.max((x[k] - y[k]).abs() / scale);
+    // Tolerances a hair apart give other step sequences and kink stops: at 0.95e-8 a stop
+    // ending just short of a crossing once hid the next kinks and cost 1.5e-7.
+    for rtol in [0.95e-8, 1e-8, 1.05e-8] {
+        let a = simulate(
+            m,
+            &inputs,
+            &t,
+            &opts(Method::Implicit, rtol, 1e-10, init.clone()),
+        )
+        .unwrap();
+        let b = simulate(
+            m,
+            &inputs,
+            &t,
+            &opts(Method::Rk45, rtol, 1e-10, init.clone()),
+        )
+        .unwrap();
+        let mut worst = 0.0f64;
+        for name in ["qa", "qs"] {
+            let (x, y) = (a.column(name).unwrap(), b.column(name).unwrap());
+            for k in 0..x.len() {
+                let scale = 1.0 + x[k].abs();
+                worst = worst.max((x[k] - y[k]).abs() / scale);
+            }
         }
+        eprintln!(
+            "rtol {rtol:e}: implicit vs rk45 worst relative difference {worst:.3e}; stats {:?} / {:?}",
+            a.stats, b.stats
+        );
+        assert!(
+            worst < 10.0 * rtol,
+            "rtol {rtol:e}: methods differ by {worst:.3e}"
+        );
+        // The foot moved: this was not a trivial run.
+        assert!(a.column("qa").unwrap().last().unwrap().abs() > 0.05);
     }
-    eprintln!(
-        "implicit vs rk45 worst relative difference {worst:.3e}; stats {:?} / {:?}",
-        a.stats, b.stats
-    );
-    assert!(worst < 10.0 * rtol, "methods differ by {worst:.3e}");
-    // The foot moved: this was not a trivial run.
-    assert!(a.column("qa").unwrap().last().unwrap().abs() > 0.05);
 }
 
 #[test]

@@ -51,7 +51,8 @@ pub trait OdeSystem {
 /// Whether steps stop at kinks (sign changes of the switching functions) at relative
 /// tolerance `rtol`. Straddling a kink costs a local error the error estimate does not see,
 /// which matters at tight tolerances: at rtol 1e-8 on the ankle model the global error
-/// of DOPRI5 drops from 2.1e-7 to 6e-10 and of Radau5 from 1.1e-7 to 1.3e-8. At ordinary
+/// of DOPRI5 drops from 2.1e-7 to 2e-10-1.2e-9 and of Radau5 from 1.1e-7 to 8e-9-1.1e-8
+/// (`examples` of session 8: rtol 0.95e-8 to 1.05e-8 against a 1e-12 reference). At ordinary
 /// tolerances the kinks are many (fibre velocities cross zero often) and the straddling
 /// error is below the tolerance, while stopping at each would cost 3.6× the work of one
 /// simulated second at rtol 1e-5.
@@ -397,6 +398,9 @@ pub(crate) struct Switches {
     probe: Vec<f64>,
     lo: Vec<f64>,
     hi: Vec<f64>,
+    /// `before`, with the switches that flip just after the step's start taken on their
+    /// new side ([`Self::locate`]).
+    reference: Vec<f64>,
     y: Vec<f64>,
 }
 
@@ -430,6 +434,7 @@ impl Switches {
             probe: vec![0.0; m],
             lo: vec![0.0; m],
             hi: vec![0.0; m],
+            reference: vec![0.0; m],
             y: vec![0.0; sys.dim()],
         }
     }
@@ -462,9 +467,11 @@ impl Switches {
     /// First time in (t0, t1] at which some switch has changed sign, on the step's dense
     /// output `dense(t, y)`: the far end of a bracket of width ≤ 1e-3·(t1 − t0), by a secant
     /// guess on the earliest crossing, probes half a tolerance either side, then bisection.
-    /// `None` when the crossing is within that width of either end of the step (the step
-    /// stands: a kink at its very start is round-off of the previous stop, one at its end is
-    /// already a stop).
+    /// A switch that has flipped already two bracket widths into the step is round-off of
+    /// the previous stop (the redone step ends a hair short of the crossing it located) and
+    /// is watched from its new side, so it cannot hide another switch's kink later in the
+    /// step. `None` when no other crossing is left, or it is within a bracket width of the
+    /// step's end (one there is already a stop).
     pub fn locate<S: OdeSystem + ?Sized>(
         &mut self,
         sys: &mut S,
@@ -474,8 +481,21 @@ impl Switches {
         stats: &mut Stats,
     ) -> Option<f64> {
         let tol = 1e-3 * (t1 - t0);
-        let (mut lo, mut hi) = (t0, t1);
-        self.lo.copy_from_slice(&self.before);
+        let start = t0 + 2.0 * tol;
+        dense(start, &mut self.y);
+        sys.switches(start, &self.y, &mut self.probe);
+        stats.rhs_evals += 1;
+        self.reference.copy_from_slice(&self.before);
+        for (r, p) in self.reference.iter_mut().zip(&self.probe) {
+            if flipped(*r, *p) {
+                *r = *p;
+            }
+        }
+        if !any_flipped(&self.reference, &self.after) {
+            return None;
+        }
+        let (mut lo, mut hi) = (start, t1);
+        self.lo.copy_from_slice(&self.probe);
         self.hi.copy_from_slice(&self.after);
         for round in 0..60 {
             if hi - lo <= tol {
@@ -505,7 +525,7 @@ impl Switches {
                 dense(tm, &mut self.y);
                 sys.switches(tm, &self.y, &mut self.probe);
                 stats.rhs_evals += 1;
-                if any_flipped(&self.before, &self.probe) {
+                if any_flipped(&self.reference, &self.probe) {
                     hi = tm;
                     self.hi.copy_from_slice(&self.probe);
                 } else {
@@ -514,7 +534,7 @@ impl Switches {
                 }
             }
         }
-        (hi - t0 > 2.0 * tol && hi < t1 - tol).then_some(hi)
+        (hi < t1 - tol).then_some(hi)
     }
 }
 
@@ -532,4 +552,55 @@ pub(crate) fn fit_step(t: f64, h: f64, h_max: f64, target: f64) -> (f64, bool) {
 /// Smallest acceptable step at `t` (Hairer-style relative floor, or the user's h_min).
 pub(crate) fn h_floor(t: f64, options: &Options) -> f64 {
     options.h_min.max(1e-14 * t.abs().max(1.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// y = t, with switches y − c for the given crossings c.
+    struct Clock(Vec<f64>);
+
+    impl OdeSystem for Clock {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&mut self, _t: f64, _y: &[f64], dy: &mut [f64]) {
+            dy[0] = 1.0;
+        }
+        fn n_switches(&self) -> usize {
+            self.0.len()
+        }
+        fn switches(&mut self, _t: f64, y: &[f64], s: &mut [f64]) {
+            for (s, c) in s.iter_mut().zip(&self.0) {
+                *s = y[0] - c;
+            }
+        }
+    }
+
+    fn locate_on(crossings: Vec<f64>, t0: f64, t1: f64) -> Option<f64> {
+        let mut sys = Clock(crossings);
+        let mut sw = Switches::new(&sys, true);
+        sw.start(&mut sys, t0, &[t0]);
+        assert!(sw.changed(&mut sys, t1, &[t1]));
+        let mut dense = |t: f64, y: &mut [f64]| y[0] = t;
+        sw.locate(&mut sys, t0, t1, &mut dense, &mut Stats::default())
+    }
+
+    #[test]
+    fn a_stop_just_short_of_a_crossing_does_not_hide_a_later_kink() {
+        // The last stop ended 1e-9 before switch 0's crossing; switch 1 crosses mid-step.
+        let tb = locate_on(vec![0.5 + 1e-9, 0.7], 0.5, 1.0).expect("the kink at 0.7");
+        assert!((0.7..=0.7 + 1e-3 * 0.5).contains(&tb), "stop at {tb}");
+    }
+
+    #[test]
+    fn round_off_of_the_last_stop_alone_lets_the_step_stand() {
+        assert_eq!(locate_on(vec![0.5 + 1e-9], 0.5, 1.0), None);
+        // A crossing within a bracket width of the end: that end is already a stop.
+        assert_eq!(locate_on(vec![1.0 - 1e-4], 0.5, 1.0), None);
+        // An ordinary crossing is found, just past it.
+        let tb = locate_on(vec![0.6], 0.5, 1.0).unwrap();
+        assert!((0.6..=0.6 + 5e-4).contains(&tb), "stop at {tb}");
+    }
 }
