@@ -104,7 +104,10 @@ pub fn rest_state(model: &Model, inputs: &Inputs, t0: f64, q: [f64; 2]) -> Resul
     Ok(x)
 }
 
-/// Joint angles where all moments balance at rest (damped Newton from `guess`).
+/// Joint angles where all moments balance at rest: damped Newton from `guess`, the Jacobian
+/// by finite differences at the start and then by Broyden's update (each rest state is a
+/// fibre-equilibrium search per muscle, so a difference Jacobian costs two of them), taken
+/// afresh when a step with the updated one finds no descent.
 pub fn equilibrium_angles(
     model: &Model,
     inputs: &Inputs,
@@ -117,40 +120,52 @@ pub fn equilibrium_angles(
         sys.evaluate(t0, &x, None);
         Ok(Vector2::new(sys.eval.qddot[0], sys.eval.qddot[1]))
     };
+    let difference_jacobian =
+        |q: [f64; 2], f: &Vector2<f64>, accel: &mut dyn FnMut([f64; 2]) -> Result<Vector2<f64>>| {
+            let h = 1e-7;
+            let mut jac = Matrix2::zeros();
+            for j in 0..2 {
+                let mut qp = q;
+                qp[j] += h;
+                jac.set_column(j, &((accel(qp)? - f) / h));
+            }
+            Ok::<_, AnkleError>(jac)
+        };
     let mut q = guess;
     let mut f = accel(q)?;
+    let mut jac = difference_jacobian(q, &f, &mut accel)?;
+    let mut fresh = true;
     for _ in 0..100 {
         if f.norm() < 1e-9 {
             return Ok(q);
         }
-        let h = 1e-7;
-        let mut jac = Matrix2::zeros();
-        for j in 0..2 {
-            let mut qp = q;
-            qp[j] += h;
-            let fp = accel(qp)?;
-            jac.set_column(j, &((fp - f) / h));
-        }
-        let Some(step) = jac.try_inverse().map(|inv| -(inv * f)) else {
-            break;
-        };
+        let step = jac.try_inverse().map(|inv| -(inv * f));
         // Damped: never more than 5° per iteration, and only downhill.
-        let scale = (0.087 / step.amax()).min(1.0);
-        let mut lam = scale;
-        let mut accepted = false;
-        while lam > 1e-4 {
-            let qn = [q[0] + lam * step[0], q[1] + lam * step[1]];
-            let fnew = accel(qn)?;
-            if fnew.norm() < f.norm() {
-                q = qn;
-                f = fnew;
-                accepted = true;
-                break;
+        let mut accepted = None;
+        if let Some(step) = step {
+            let mut lam = (0.087 / step.amax()).min(1.0);
+            while lam > 1e-4 {
+                let qn = [q[0] + lam * step[0], q[1] + lam * step[1]];
+                let fnew = accel(qn)?;
+                if fnew.norm() < f.norm() {
+                    accepted = Some((qn, fnew, lam * step));
+                    break;
+                }
+                lam *= 0.5;
             }
-            lam *= 0.5;
         }
-        if !accepted {
-            break;
+        match accepted {
+            Some((qn, fnew, dq)) => {
+                // Broyden: the secant condition J dq = df, J changed least.
+                let df = fnew - f;
+                jac += (df - jac * dq) * dq.transpose() / dq.norm_squared();
+                (q, f, fresh) = (qn, fnew, false);
+            }
+            None if fresh => break,
+            None => {
+                jac = difference_jacobian(q, &f, &mut accel)?;
+                fresh = true;
+            }
         }
     }
     if f.norm() < 1e-6 {
