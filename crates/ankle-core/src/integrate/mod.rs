@@ -52,7 +52,7 @@ pub trait OdeSystem {
 /// tolerance `rtol`. Straddling a kink costs a local error the error estimate does not see,
 /// which matters at tight tolerances: at rtol 1e-8 on the ankle model the global error
 /// of DOPRI5 drops from 2.1e-7 to 2e-10-1.2e-9 and of Radau5 from 1.1e-7 to 8e-9-1.1e-8
-/// (`examples` of session 8: rtol 0.95e-8 to 1.05e-8 against a 1e-12 reference). At ordinary
+/// (`examples/tight_probe`: rtol 0.95e-8 to 1.05e-8 against a 1e-12 reference). At ordinary
 /// tolerances the kinks are many (fibre velocities cross zero often) and the straddling
 /// error is below the tolerance, while stopping at each would cost 3.6× the work of one
 /// simulated second at rtol 1e-5.
