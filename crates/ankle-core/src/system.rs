@@ -316,8 +316,8 @@ impl<'a> AnkleSystem<'a> {
             sw[base + 3 * m + 1] = l_ce * g.inv_optimal_fiber_length - 1.0;
             // The curve set's own holding length (Thelen2003 holds at its maximum pennation).
             sw[base + 3 * m + 2] = l_ce / g.min_fiber_length - 1.0;
-            // Also for inactive muscles (no kink there): measured, stopping at these too makes
-            // DOPRI5 200x more accurate at rtol 1e-8 on the ankle model, for reasons not found.
+            // Also for inactive muscles (no kink there): at rtol 1e-8 Radau5 then takes 11 %
+            // more steps for ~25 % less error, DOPRI5 alike either way (examples/tight_probe).
             sw[weak + m] = st.normalized_velocity;
         }
     }
