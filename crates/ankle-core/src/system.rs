@@ -202,8 +202,10 @@ impl<'a> AnkleSystem<'a> {
         }
     }
 
-    /// [`Self::evaluate`] without the derivative; without `complete` the net element moment
-    /// (and the paths' `moment_per_newton`) may be left stale, as f does not need them.
+    /// [`Self::evaluate`] without the derivative; without `complete` the net element moment,
+    /// the paths' `moment_per_newton` and the paper-law muscles' states other than
+    /// [`crate::force::MuscleRates`]' fields may be left stale, as f and the switches do not
+    /// need them.
     fn evaluate_with(&mut self, t: f64, x: &[f64], complete: bool) {
         let cached = t == self.last_t && x == self.last_x.as_slice();
         if !cached || (complete && !self.last_complete) {
@@ -271,6 +273,7 @@ impl<'a> AnkleSystem<'a> {
             &x[fiber..fiber + nm],
             &x[act..act + nm],
             &mut e.muscles,
+            complete,
         );
         for (st, pk) in e.muscles.iter().zip(mus_paths) {
             let f = st.tendon_force;
@@ -449,6 +452,7 @@ impl AnkleSystem<'_> {
             &self.scratch_muscle,
             &y[a0..a0 + nm],
             &mut self.scratch_states,
+            false,
         );
         for m in 0..nm {
             let cf = lay.fiber(m);
@@ -473,6 +477,7 @@ impl AnkleSystem<'_> {
             &y[f0..f0 + nm],
             &self.scratch_muscle,
             &mut self.scratch_states,
+            false,
         );
         for (m, mus) in model.muscles.iter().enumerate() {
             let (cf, ca, a) = (lay.fiber(m), lay.activation(m), y[lay.activation(m)]);

@@ -897,7 +897,8 @@ proptest! {
 proptest! {
     /// The lane kernel (four paper-law muscles at once, vector instructions) gives bit for
     /// bit what each muscle's own evaluation gives, in every SIMD build the CPU runs, across held, slack, passive, shortening,
-    /// lengthening and guard states; and the spline's lane lookup what its binary search gives.
+    /// lengthening and guard states, and so does its rates-only form in the fields it writes;
+    /// and the spline's lane lookup what its binary search gives.
     #[test]
     fn muscle_groups_match_single_evaluations(
         mtu in prop::array::uniform12(0.2f64..0.7),
@@ -912,10 +913,25 @@ proptest! {
         let groups = MuscleGroups::new(&prepared);
         let mut out = vec![MuscleState::default(); 11];
         for simd in Simd::supported() {
-            groups.evaluate_on(simd, &prepared, &c, &mtu[..11], &fiber[..11], &act[..11], &mut out);
+            groups.evaluate_on(simd, &prepared, &c, &mtu[..11], &fiber[..11], &act[..11], &mut out, true);
             for m in 0..11 {
                 let want = prepared[m].evaluate(&c, mtu[m], fiber[m], act[m]);
                 prop_assert!(format!("{:?}", out[m]) == format!("{want:?}"), "{simd:?} muscle {m}: {:?} vs {want:?}", out[m]);
+            }
+            // The rates-only evaluation: the same bits in its four fields, the rest untouched.
+            let marker = MuscleState { cos_pennation: 7.0, force_velocity: -3.0, ..MuscleState::default() };
+            let mut rates = vec![marker; 11];
+            groups.evaluate_on(simd, &prepared, &c, &mtu[..11], &fiber[..11], &act[..11], &mut rates, false);
+            for m in 0..11 {
+                let (got, want) = (&rates[m], &out[m]);
+                let expect = MuscleState {
+                    tendon_force: want.tendon_force,
+                    fiber_velocity: want.fiber_velocity,
+                    tendon_strain: want.tendon_strain,
+                    normalized_velocity: want.normalized_velocity,
+                    ..marker
+                };
+                prop_assert!(format!("{got:?}") == format!("{expect:?}"), "{simd:?} muscle {m} rates: {got:?} vs {expect:?}");
             }
         }
         let x: [f64; 4] = [fiber[0] * 10.0, fiber[1] * 10.0, mtu[2] * 3.0, f64::NAN];

@@ -12,7 +12,7 @@ pub use curves::{MuscleCurves, FORCE_LENGTH_SOURCE};
 pub use ligament::{LigamentParams, PreparedLigament, DEFAULT_LIGAMENT_MAX_FORCE};
 pub use muscle::{
     activation_rate, evaluate, static_equilibrium_fiber_length, MtuConstants, MuscleConstants,
-    MuscleParams, MuscleState, PaperLanes,
+    MuscleParams, MuscleRates, MuscleState, PaperLanes,
 };
 pub use spline::NaturalCubicSpline;
 pub use thelen::{ThelenConstants, ThelenParams};
@@ -127,6 +127,10 @@ impl MuscleGroups {
 
     /// Every muscle's state (by muscle index) into `out`: bit for bit what
     /// [`PreparedMuscle::evaluate`] gives one by one, in the widest [`Simd`] build the CPU has.
+    /// Without `complete`, the paper-law muscles get only the fields of
+    /// [`muscle::MuscleRates`] (what the state derivative and the switches read); their other
+    /// fields keep their values.
+    #[allow(clippy::too_many_arguments)]
     #[inline]
     pub fn evaluate(
         &self,
@@ -136,6 +140,7 @@ impl MuscleGroups {
         fiber_length: &[f64],
         activation: &[f64],
         out: &mut [MuscleState],
+        complete: bool,
     ) {
         self.evaluate_on(
             Simd::detect(),
@@ -145,6 +150,7 @@ impl MuscleGroups {
             fiber_length,
             activation,
             out,
+            complete,
         );
     }
 
@@ -160,9 +166,11 @@ impl MuscleGroups {
             fiber_length: &[f64],
             activation: &[f64],
             out: &mut [MuscleState],
+            complete: bool,
         ) => evaluate_portable
     }
 
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn evaluate_portable(
         &self,
@@ -172,6 +180,7 @@ impl MuscleGroups {
         fiber_length: &[f64],
         activation: &[f64],
         out: &mut [MuscleState],
+        complete: bool,
     ) {
         for (lanes, index, used) in &self.paper {
             let first = index[0];
@@ -181,19 +190,33 @@ impl MuscleGroups {
                 let lane = |v: &[f64]| -> [f64; GROUP] {
                     v[range.clone()].try_into().expect("GROUP values")
                 };
-                let states =
-                    lanes.evaluate(c, lane(mtu_length), lane(fiber_length), lane(activation));
-                out[range.clone()].copy_from_slice(&states);
+                let (l_mt, l_ce, a) = (lane(mtu_length), lane(fiber_length), lane(activation));
+                let out = &mut out[range.clone()];
+                if complete {
+                    out.copy_from_slice(&lanes.evaluate(c, l_mt, l_ce, a));
+                } else {
+                    let rates = lanes.evaluate_rates(c, l_mt, l_ce, a);
+                    for (i, st) in out.iter_mut().enumerate() {
+                        rates.write(i, st);
+                    }
+                }
                 continue;
             }
-            let states = lanes.evaluate(
-                c,
+            let (l_mt, l_ce, a) = (
                 index.map(|m| mtu_length[m]),
                 index.map(|m| fiber_length[m]),
                 index.map(|m| activation[m]),
             );
-            for (&m, st) in index.iter().zip(states).take(*used) {
-                out[m] = st;
+            if complete {
+                let states = lanes.evaluate(c, l_mt, l_ce, a);
+                for (&m, st) in index.iter().zip(states).take(*used) {
+                    out[m] = st;
+                }
+            } else {
+                let rates = lanes.evaluate_rates(c, l_mt, l_ce, a);
+                for (i, &m) in index.iter().enumerate().take(*used) {
+                    rates.write(i, &mut out[m]);
+                }
             }
         }
         for &m in &self.single {

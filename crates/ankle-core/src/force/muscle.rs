@@ -307,6 +307,58 @@ impl<const L: usize> PaperLanes<L> {
         fiber_length: [f64; L],
         activation: [f64; L],
     ) -> [MuscleState; L] {
+        let k = self.kernel(c, mtu_length, fiber_length, activation);
+        let f_v = self.velocity.force_velocity_lanes(k.v_norm);
+        let mut out = [MuscleState::default(); L];
+        for (i, o) in out.iter_mut().enumerate() {
+            let f_max = self.max_isometric_force[i];
+            *o = MuscleState {
+                fiber_length: k.l_ce[i],
+                cos_pennation: k.r[i] * k.r[i] * k.inv[i],
+                tendon_length: mtu_length[i] - k.r[i],
+                tendon_strain: k.strain[i],
+                tendon_force: f_max * k.f_t[i],
+                active_force: f_max * k.gain[i] * f_v[i],
+                passive_force: f_max * (k.f_pe[i] + self.velocity.damping * k.v_norm[i]),
+                fiber_velocity: k.fiber_velocity[i],
+                normalized_velocity: k.v_norm[i],
+                force_length: k.f_l[i],
+                force_velocity: f_v[i],
+            };
+        }
+        out
+    }
+
+    /// Of [`Self::evaluate`], only what the state derivative and the switches read (each
+    /// lane's tendon force and strain, fibre velocity and normalised velocity), bit for bit
+    /// the same values, without f_v's division and the unused forces (~9 % of one RHS).
+    #[inline(always)]
+    pub fn evaluate_rates(
+        &self,
+        c: &MuscleCurves,
+        mtu_length: [f64; L],
+        fiber_length: [f64; L],
+        activation: [f64; L],
+    ) -> MuscleRates<L> {
+        let k = self.kernel(c, mtu_length, fiber_length, activation);
+        MuscleRates {
+            tendon_force: lanes::<L>(|i| self.max_isometric_force[i] * k.f_t[i]),
+            fiber_velocity: k.fiber_velocity,
+            tendon_strain: k.strain,
+            normalized_velocity: k.v_norm,
+        }
+    }
+
+    /// The steps both evaluations share: fibre geometry, tendon and passive forces, f_l,
+    /// and the fibre velocity from the force equilibrium.
+    #[inline(always)]
+    fn kernel(
+        &self,
+        c: &MuscleCurves,
+        mtu_length: [f64; L],
+        fiber_length: [f64; L],
+        activation: [f64; L],
+    ) -> Kernel<L> {
         let (l_min, h) = (&self.min_fiber_length, &self.thickness);
         // Comparison form keeps a NaN state NaN instead of silently holding it.
         let l_ce = lanes::<L>(|i| {
@@ -349,32 +401,62 @@ impl<const L: usize> PaperLanes<L> {
         });
         let target = lanes::<L>(|i| f_t[i] * l_ce[i] * l_ce[i] * inv[i] - f_pe[i]);
         let v_norm = self.velocity.solve_lanes(gain, target);
-        let f_v = self.velocity.force_velocity_lanes(v_norm);
-        let mut out = [MuscleState::default(); L];
-        for (i, o) in out.iter_mut().enumerate() {
-            let f_max = self.max_isometric_force[i];
+        let fiber_velocity = lanes::<L>(|i| {
             let held = fiber_length[i] <= l_min[i];
-            let fiber_velocity = v_norm[i] * self.velocity_scale[i];
-            *o = MuscleState {
-                fiber_length: l_ce[i],
-                cos_pennation: r[i] * r[i] * inv[i],
-                tendon_length: mtu_length[i] - r[i],
-                tendon_strain: strain[i],
-                tendon_force: f_max * f_t[i],
-                active_force: f_max * gain[i] * f_v[i],
-                passive_force: f_max * (f_pe[i] + self.velocity.damping * v_norm[i]),
-                fiber_velocity: if held && fiber_velocity < 0.0 {
-                    0.0
-                } else {
-                    fiber_velocity
-                },
-                normalized_velocity: v_norm[i],
-                force_length: f_l[i],
-                force_velocity: f_v[i],
-            };
+            let v = v_norm[i] * self.velocity_scale[i];
+            if held && v < 0.0 {
+                0.0
+            } else {
+                v
+            }
+        });
+        Kernel {
+            l_ce,
+            r,
+            inv,
+            strain,
+            f_t,
+            f_pe,
+            f_l,
+            gain,
+            v_norm,
+            fiber_velocity,
         }
-        out
     }
+}
+
+/// What [`PaperLanes::evaluate_rates`] gives, per lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MuscleRates<const L: usize> {
+    pub tendon_force: [f64; L],
+    pub fiber_velocity: [f64; L],
+    pub tendon_strain: [f64; L],
+    pub normalized_velocity: [f64; L],
+}
+
+impl<const L: usize> MuscleRates<L> {
+    /// Lane `i` into those fields of `state` (the others are left as they are).
+    #[inline(always)]
+    pub fn write(&self, i: usize, state: &mut MuscleState) {
+        state.tendon_force = self.tendon_force[i];
+        state.fiber_velocity = self.fiber_velocity[i];
+        state.tendon_strain = self.tendon_strain[i];
+        state.normalized_velocity = self.normalized_velocity[i];
+    }
+}
+
+/// A lane group's intermediate values ([`PaperLanes::kernel`]).
+struct Kernel<const L: usize> {
+    l_ce: [f64; L],
+    r: [f64; L],
+    inv: [f64; L],
+    strain: [f64; L],
+    f_t: [f64; L],
+    f_pe: [f64; L],
+    f_l: [f64; L],
+    gain: [f64; L],
+    v_norm: [f64; L],
+    fiber_velocity: [f64; L],
 }
 
 /// The root ṽ of k f_v(ṽ) + c_pe ṽ = target (k = a f_l ≥ 0) in closed form.
