@@ -287,6 +287,19 @@ impl PathTable {
         };
         let talus = Rigid::of(&pose.talus);
         let foot = Rigid::of(&pose.foot);
+        if moments {
+            self.spans::<true>(&axes, &talus, &foot);
+            self.gather::<true>(out);
+        } else {
+            self.spans::<false>(&axes, &talus, &foot);
+            self.gather::<false>(out);
+        }
+    }
+
+    /// Every chunk's segment results; the unit moments only with `MOMENTS`.
+    #[inline(always)]
+    fn spans<const MOMENTS: bool>(&mut self, axes: &Axes, talus: &Rigid, foot: &Rigid) {
+        let (talus, foot) = (talus, foot);
         let res = &mut self.results;
         let [mx, my, mz] = &mut res.moment;
         let mut slots = res
@@ -303,22 +316,19 @@ impl PathTable {
         {
             for (c, (((((l, a), s), m0), m1), m2)) in g.chunks.iter().zip(slots.by_ref()) {
                 let r = match span {
-                    Span::TibiaTalus => span_kernel::<false, true, false>(c, &talus, &talus, &axes),
-                    Span::TibiaFoot => span_kernel::<false, true, true>(c, &foot, &foot, &axes),
-                    Span::TalusFoot => span_kernel::<true, false, true>(c, &talus, &foot, &axes),
+                    Span::TibiaTalus => span_kernel::<false, true, false>(c, talus, talus, axes),
+                    Span::TibiaFoot => span_kernel::<false, true, true>(c, foot, foot, axes),
+                    Span::TalusFoot => span_kernel::<true, false, true>(c, talus, foot, axes),
                 };
                 l.copy_from_slice(&r.length);
                 a.copy_from_slice(&r.dl_dqa);
                 s.copy_from_slice(&r.dl_dqs);
-                m0.copy_from_slice(&r.moment[0]);
-                m1.copy_from_slice(&r.moment[1]);
-                m2.copy_from_slice(&r.moment[2]);
+                if MOMENTS {
+                    m0.copy_from_slice(&r.moment[0]);
+                    m1.copy_from_slice(&r.moment[1]);
+                    m2.copy_from_slice(&r.moment[2]);
+                }
             }
-        }
-        if moments {
-            self.gather::<true>(out);
-        } else {
-            self.gather::<false>(out);
         }
     }
 
@@ -447,7 +457,8 @@ mod tests {
     use crate::kinematics::pose;
     use crate::Model;
 
-    /// Every build runs the same operations without fused multiply-add: bit for bit equal.
+    /// Every build runs the same operations without fused multiply-add: bit for bit equal,
+    /// with or without the unit moments.
     #[test]
     fn every_simd_build_agrees_bit_for_bit() {
         let m = Model::default_model();
@@ -466,6 +477,13 @@ mod tests {
             for simd in Simd::supported() {
                 table.evaluate_on(simd, &ps, &m.reference_point, &mut a, true);
                 assert_eq!(a, b, "{simd:?}");
+                // Without the unit moments: the same lengths and ∂l/∂q, moments untouched.
+                let mut c = vec![PathKinematics::default(); table.len()];
+                table.evaluate_on(simd, &ps, &m.reference_point, &mut c, false);
+                for (c, b) in c.iter().zip(&b) {
+                    assert_eq!((c.length, c.dl_dq), (b.length, b.dl_dq), "{simd:?}");
+                    assert_eq!(c.moment_per_newton, Vector3::zeros());
+                }
             }
         }
     }
