@@ -299,7 +299,6 @@ impl PathTable {
     /// Every chunk's segment results; the unit moments only with `MOMENTS`.
     #[inline(always)]
     fn spans<const MOMENTS: bool>(&mut self, axes: &Axes, talus: &Rigid, foot: &Rigid) {
-        let (talus, foot) = (talus, foot);
         let res = &mut self.results;
         let [mx, my, mz] = &mut res.moment;
         let mut slots = res
