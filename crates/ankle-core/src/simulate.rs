@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, Matrix2, Vector2};
 use crate::error::{AnkleError, Result};
 use crate::force::{muscle_static_equilibrium_fiber_length, NaturalCubicSpline};
 use crate::inputs::Inputs;
-use crate::integrate::{solve, Method, OdeSystem, Options, Problem, Stats};
+use crate::integrate::{solve_observing, Method, OdeSystem, Options, Problem, Stats};
 use crate::kinematics::{inverse_kinematics, pose};
 use crate::model::Model;
 use crate::output::{column_count, columns, fill_row, Mode};
@@ -250,7 +250,6 @@ pub fn simulate_into(
     let x0 = initial_state(model, inputs, t0, &options.initial)?;
     let lay = StateLayout::of(model);
     let mut sys = AnkleSystem::new(model, inputs);
-    let mut probe = AnkleSystem::new(model, inputs);
     let mut last = x0.clone();
     let knots = inputs.knots();
     let problem = Problem {
@@ -260,17 +259,17 @@ pub fn simulate_into(
         knots: &knots,
     };
     let a0 = lay.activation(0);
-    let stats = solve(
+    let stats = solve_observing(
         options.method,
         &mut sys,
         &problem,
         &options.integrator,
-        &mut |k, t, y| {
-            probe.evaluate(t, y, None);
+        &mut |sys, k, t, y| {
+            sys.evaluate(t, y, None);
             let row = &mut data[k * width..(k + 1) * width];
             fill_row(
                 model,
-                &probe.eval,
+                &sys.eval,
                 t,
                 y,
                 &y[a0..a0 + lay.n_muscles],
@@ -469,9 +468,7 @@ pub fn prescribe(
     let cols = columns(model, Mode::Prescribed);
     let width = cols.len();
     let mut data = vec![0.0; t_out.len() * width];
-    let mut sys =
-        PrescribedSystem::new(AnkleSystem::new(model, inputs), qa.clone(), qs.clone(), &x0);
-    let mut probe = PrescribedSystem::new(AnkleSystem::new(model, inputs), qa, qs, &x0);
+    let mut sys = PrescribedSystem::new(AnkleSystem::new(model, inputs), qa, qs, &x0);
     let mut knots: Vec<f64> = inputs.knots();
     knots.extend_from_slice(&motion.times);
     knots.sort_by(|a, b| a.total_cmp(b));
@@ -486,12 +483,12 @@ pub fn prescribe(
     };
     let a0 = lay.activation(0) - 4;
     let s = model.anatomical_sign;
-    let stats = solve(
+    let stats = solve_observing(
         options.method,
         &mut sys,
         &problem,
         &options.integrator,
-        &mut |k, t, y| {
+        &mut |probe, k, t, y| {
             let qdd = probe.set_joints(t);
             probe.full[4..].copy_from_slice(y);
             probe.inner.evaluate(t, &probe.full, None);

@@ -152,12 +152,12 @@ fn dense_into(rc: &[f64], n: usize, t: f64, t_old: f64, h: f64, out: &mut [f64])
 }
 
 impl Integrator for Dopri5 {
-    fn integrate<S: OdeSystem + ?Sized>(
+    fn integrate_observing<S: OdeSystem + ?Sized>(
         &mut self,
         sys: &mut S,
         problem: &Problem<'_>,
         o: &Options,
-        observe: &mut dyn FnMut(usize, f64, &[f64]),
+        observe: &mut super::Observer<'_, S>,
     ) -> Result<Stats> {
         let n = sys.dim();
         validate(n, problem, o)?;
@@ -169,7 +169,7 @@ impl Integrator for Dopri5 {
         let mut t = problem.t0;
         self.y.copy_from_slice(problem.y0);
         while let Some((k, tk)) = course.due(t) {
-            observe(k, tk, &self.y);
+            observe(sys, k, tk, &self.y);
             course.done();
         }
         if course.finished() {
@@ -287,10 +287,10 @@ impl Integrator for Dopri5 {
             std::mem::swap(&mut self.k1, &mut self.k7);
             while let Some((k, tk)) = course.due(t) {
                 if tk == t {
-                    observe(k, tk, &self.y);
+                    observe(sys, k, tk, &self.y);
                 } else {
                     self.dense(tk, t_old, h);
-                    observe(k, tk, &self.yout);
+                    observe(sys, k, tk, &self.yout);
                 }
                 course.done();
             }

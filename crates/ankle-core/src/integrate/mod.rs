@@ -224,16 +224,32 @@ pub struct Problem<'a> {
     pub knots: &'a [f64],
 }
 
+/// An output observer handed the system too: `observe(sys, k, t_out[k], y)`.
+pub type Observer<'o, S> = dyn FnMut(&mut S, usize, f64, &[f64]) + 'o;
+
 /// A workspace that integrates an [`OdeSystem`].
 pub trait Integrator {
-    /// Integrate; call `observe(k, t_out[k], y)` once per output time in order.
+    /// Integrate; call `observe(sys, k, t_out[k], y)` once per output time in order, with the
+    /// system itself, so an output row is evaluated by the model the integrator is using
+    /// (one set of tables in cache, not two).
+    fn integrate_observing<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        problem: &Problem<'_>,
+        options: &Options,
+        observe: &mut Observer<'_, S>,
+    ) -> Result<Stats>;
+
+    /// [`Self::integrate_observing`] for an observer that needs only (k, t, y).
     fn integrate<S: OdeSystem + ?Sized>(
         &mut self,
         sys: &mut S,
         problem: &Problem<'_>,
         options: &Options,
         observe: &mut dyn FnMut(usize, f64, &[f64]),
-    ) -> Result<Stats>;
+    ) -> Result<Stats> {
+        self.integrate_observing(sys, problem, options, &mut |_, k, t, y| observe(k, t, y))
+    }
 }
 
 /// Convenience: pick by method, allocate a workspace, integrate. Validates options and the
@@ -245,10 +261,26 @@ pub fn solve<S: OdeSystem + ?Sized>(
     options: &Options,
     observe: &mut dyn FnMut(usize, f64, &[f64]),
 ) -> Result<Stats> {
+    solve_observing(method, sys, problem, options, &mut |_, k, t, y| {
+        observe(k, t, y)
+    })
+}
+
+/// [`solve`] with an observer that is also handed the system (see
+/// [`Integrator::integrate_observing`]).
+pub fn solve_observing<S: OdeSystem + ?Sized>(
+    method: Method,
+    sys: &mut S,
+    problem: &Problem<'_>,
+    options: &Options,
+    observe: &mut Observer<'_, S>,
+) -> Result<Stats> {
     validate(sys.dim(), problem, options)?;
     match method {
-        Method::Rk45 => Dopri5::new(sys.dim()).integrate(sys, problem, options, observe),
-        Method::Implicit => Radau5::new(sys.dim()).integrate(sys, problem, options, observe),
+        Method::Rk45 => Dopri5::new(sys.dim()).integrate_observing(sys, problem, options, observe),
+        Method::Implicit => {
+            Radau5::new(sys.dim()).integrate_observing(sys, problem, options, observe)
+        }
     }
 }
 

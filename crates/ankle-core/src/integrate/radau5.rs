@@ -548,12 +548,12 @@ impl Radau5 {
 }
 
 impl Integrator for Radau5 {
-    fn integrate<S: OdeSystem + ?Sized>(
+    fn integrate_observing<S: OdeSystem + ?Sized>(
         &mut self,
         sys: &mut S,
         problem: &Problem<'_>,
         o: &Options,
-        observe: &mut dyn FnMut(usize, f64, &[f64]),
+        observe: &mut super::Observer<'_, S>,
     ) -> Result<Stats> {
         let n = sys.dim();
         validate(n, problem, o)?;
@@ -568,7 +568,7 @@ impl Integrator for Radau5 {
         let mut x = problem.t0;
         self.y.copy_from_slice(problem.y0);
         while let Some((k, tk)) = course.due(x) {
-            observe(k, tk, &self.y);
+            observe(sys, k, tk, &self.y);
             course.done();
         }
         if course.finished() {
@@ -764,10 +764,10 @@ impl Integrator for Radau5 {
             self.update_scal(atol, rtol);
             while let Some((k, tk)) = course.due(x) {
                 if tk == x {
-                    observe(k, tk, &self.y);
+                    observe(sys, k, tk, &self.y);
                 } else {
                     self.dense(tk, x, hold);
-                    observe(k, tk, &self.yout);
+                    observe(sys, k, tk, &self.yout);
                 }
                 course.done();
             }
