@@ -25,6 +25,7 @@ pub mod path;
 pub mod simd;
 pub mod simulate;
 pub mod spec;
+pub mod stages;
 pub mod system;
 pub mod trig;
 pub mod variants;

@@ -6,7 +6,7 @@
 
 use nalgebra::{Matrix2, Vector2, Vector3};
 
-use crate::dynamics::ankle_dynamics;
+use crate::dynamics::{ankle_dynamics, ChainDynamics};
 use crate::force::muscle::MuscleState;
 use crate::force::{
     muscle_activation_rate, muscle_activation_rate_da, MuscleGroups, PreparedLigament,
@@ -17,6 +17,8 @@ use crate::integrate::OdeSystem;
 use crate::kinematics::{pose, Pose};
 use crate::model::Model;
 use crate::path::{PathKinematics, PathTable};
+use crate::simd::Simd;
+use crate::stages::{JointStages, LANES};
 
 /// Where each block of the state vector starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -154,6 +156,9 @@ pub struct AnkleSystem<'a> {
     /// Scratch for the fibre-length and activation columns: perturbed states and results.
     scratch_muscle: Vec<f64>,
     scratch_states: Vec<MuscleState>,
+    /// Radau's three stages' joint-only steps, side by side.
+    joints: JointStages,
+    simd: Simd,
 }
 
 impl<'a> AnkleSystem<'a> {
@@ -191,6 +196,8 @@ impl<'a> AnkleSystem<'a> {
             scratch_dx: vec![0.0; StateLayout::of(model).dim()],
             scratch_muscle: vec![0.0; model.n_muscles()],
             scratch_states: vec![MuscleState::default(); model.n_muscles()],
+            joints: JointStages::new(model),
+            simd: Simd::detect(),
         }
     }
 
@@ -227,6 +234,14 @@ impl<'a> AnkleSystem<'a> {
     }
 
     fn compute(&mut self, t: f64, x: &[f64], complete: bool) {
+        self.eval.pose = pose(self.model, x[0], x[1]);
+        let d = ankle_dynamics(self.model, &self.eval.pose, [x[2], x[3]]);
+        self.compute_given(t, x, complete, &d);
+    }
+
+    /// [`Self::compute`] with the joint-only steps taken: the pose in `eval.pose`, the chain
+    /// dynamics `d`.
+    fn compute_given(&mut self, t: f64, x: &[f64], complete: bool, d: &ChainDynamics<2>) {
         let model = self.model;
         let lay = self.layout;
         let e = &mut self.eval;
@@ -235,8 +250,7 @@ impl<'a> AnkleSystem<'a> {
         let s = model.anatomical_sign;
         e.external_moment = Vector3::new(moment[0] * s.x, moment[1] * s.y, moment[2] * s.z);
 
-        let (qa, qs, qda, qds) = (x[0], x[1], x[2], x[3]);
-        e.pose = pose(model, qa, qs);
+        let (qda, qds) = (x[2], x[3]);
         let qdot = [qda, qds];
         let mut tau = [0.0; 2];
         let mut mom = Vector3::zeros();
@@ -289,7 +303,6 @@ impl<'a> AnkleSystem<'a> {
         let jac = e.pose.foot_jacobian();
         let te = jac.transpose() * e.external_moment;
         e.external_torque = [te[0], te[1]];
-        let d = ankle_dynamics(model, &e.pose, qdot);
         e.gravity_torque = [d.gravity_torque[0], d.gravity_torque[1]];
         e.bias = [d.bias[0], d.bias[1]];
         e.mass_matrix = d.mass_matrix;
@@ -367,6 +380,25 @@ impl OdeSystem for AnkleSystem<'_> {
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         self.evaluate_with(t, y, false);
         self.write_derivative(y, dy);
+    }
+
+    /// The three stages' poses and chain dynamics in one pass of [`JointStages`], then each
+    /// stage's elements; bit for bit three [`Self::rhs`] (the last one is cached).
+    fn rhs_stages(&mut self, t: [f64; 3], y: [&[f64]; 3], dy: [&mut [f64]; 3]) {
+        let q: [[f64; 4]; LANES] = std::array::from_fn(|i| {
+            let x = y[i.min(2)];
+            [x[0], x[1], x[2], x[3]]
+        });
+        self.joints.evaluate_on(self.simd, self.model, &q);
+        for (k, dy) in dy.into_iter().enumerate() {
+            self.eval.pose = self.joints.poses[k];
+            let d = self.joints.dynamics[k];
+            self.compute_given(t[k], y[k], false, &d);
+            self.write_derivative(y[k], dy);
+        }
+        self.last_t = t[2];
+        self.last_x.copy_from_slice(y[2]);
+        self.last_complete = false;
     }
 
     fn n_switches(&self) -> usize {

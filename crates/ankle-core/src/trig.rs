@@ -69,6 +69,55 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// [`sin_cos`] of each lane, bit for bit (the same operations; the quadrant picked by
+/// selects, so the lanes stay vector code).
+#[inline(always)]
+pub fn sin_cos_lanes<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
+    // One loop per step (each turns into vector code).
+    let lanes = |f: &dyn Fn(usize) -> f64| -> [f64; L] { std::array::from_fn(f) };
+    let shifted = lanes(&|i| x[i] * FRAC_2_PI + ROUNDING);
+    let k = lanes(&|i| shifted[i] - ROUNDING);
+    let r = lanes(&|i| (x[i] - k[i] * PIO2_HI) - k[i] * PIO2_LO);
+    let r2 = lanes(&|i| r[i] * r[i]);
+    let r4 = lanes(&|i| r2[i] * r2[i]);
+    let r8 = lanes(&|i| r4[i] * r4[i]);
+    let (s, c) = (|n: usize| SIN[7 - n], |n: usize| COS[6 - n]);
+    let sin_r = lanes(&|i| {
+        let (r2, r4) = (r2[i], r4[i]);
+        let sin_poly = ((s(0) + s(1) * r2) + (s(2) + s(3) * r2) * r4)
+            + ((s(4) + s(5) * r2) + (s(6) + s(7) * r2) * r4) * r8[i];
+        r[i] + r[i] * r2 * sin_poly
+    });
+    let cos_r = lanes(&|i| {
+        let (r2, r4) = (r2[i], r4[i]);
+        let cos_poly = ((c(0) + c(1) * r2) + (c(2) + c(3) * r2) * r4)
+            + ((c(4) + c(5) * r2) + c(6) * r4) * r8[i];
+        let half = 0.5 * r2;
+        let w = 1.0 - half;
+        w + (((1.0 - w) - half) + r2 * r2 * cos_poly)
+    });
+    // Quadrant q: sin is ±(q odd ? cos_r : sin_r), negative for q = 2, 3; cos is
+    // ±(q odd ? sin_r : cos_r), negative for q = 1, 2.
+    let mut q = [0u64; L];
+    for (q, s) in q.iter_mut().zip(&shifted) {
+        *q = s.to_bits() & 3;
+    }
+    let a = lanes(&|i| if q[i] & 1 != 0 { cos_r[i] } else { sin_r[i] });
+    let b = lanes(&|i| if q[i] & 1 != 0 { sin_r[i] } else { cos_r[i] });
+    let mut sin = lanes(&|i| if q[i] & 2 != 0 { -a[i] } else { a[i] });
+    let mut cos = lanes(&|i| if (q[i] + 1) & 2 != 0 { -b[i] } else { b[i] });
+    if x.iter()
+        .any(|&v| v.is_nan() || v.abs() > REDUCTION_LIMIT || v == 0.0)
+    {
+        for i in 0..L {
+            if x[i].is_nan() || x[i].abs() > REDUCTION_LIMIT || x[i] == 0.0 {
+                (sin[i], cos[i]) = x[i].sin_cos();
+            }
+        }
+    }
+    (sin, cos)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -103,6 +152,33 @@ mod tests {
         assert!(worst <= 1);
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
         assert_eq!(sin_cos(-0.0).0.to_bits(), (-0.0f64).to_bits());
+    }
+
+    /// Each lane is the scalar form, in every quadrant and at the fallbacks.
+    #[test]
+    fn lanes_are_the_scalar_form() {
+        let special = [0.0, -0.0, 1.0e6, f64::INFINITY, -f64::INFINITY, 1e-300];
+        for i in -5_000i64..5_000 {
+            let base = i as f64 * 3.1e-3 + 1.7e-9 * (i % 11) as f64;
+            let x = [
+                base,
+                -base * 0.7,
+                special[(i.unsigned_abs() as usize) % 6],
+                base * 2.3,
+            ];
+            let (s, c) = sin_cos_lanes(x);
+            for k in 0..4 {
+                let (ws, wc) = sin_cos(x[k]);
+                assert_eq!(
+                    (s[k].to_bits(), c[k].to_bits()),
+                    (ws.to_bits(), wc.to_bits()),
+                    "{}",
+                    x[k]
+                );
+            }
+        }
+        let (s, c) = sin_cos_lanes([f64::NAN]);
+        assert!(s[0].is_nan() && c[0].is_nan());
     }
 
     /// Outside the reduction's range and for non-finite input: the system library's answer.

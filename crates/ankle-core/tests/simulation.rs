@@ -489,3 +489,49 @@ fn equilibrium_start_is_smooth_for_the_implicit_solver() {
         assert!(worst < 1e-11, "{name} drifts to {worst:e}");
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+    /// Radau's side-by-side stage evaluation is bit for bit three single evaluations, and
+    /// leaves the last stage cached as a single evaluation would.
+    #[test]
+    fn stage_evaluations_are_three_single_ones(
+        (qa, qs) in joint_angles(),
+        (wa, ws) in joint_rates(),
+        spread in -0.05f64..0.05,
+        fiber in 0.97f64..1.03,
+    ) {
+        use ankle_core::integrate::OdeSystem;
+        let m = model();
+        let inputs = Inputs::constant(&ta_excitation(m, 0.4), [0.5, -1.0, 0.2]);
+        let lay = StateLayout::of(m);
+        let base = rest_state(m, &inputs, 0.0, [qa, qs]).unwrap();
+        let states: Vec<Vec<f64>> = (0..3)
+            .map(|k| {
+                let mut x = base.clone();
+                let f = k as f64;
+                x[0] += spread * f;
+                x[1] -= 0.5 * spread * f;
+                x[2] = wa * (1.0 + 0.1 * f);
+                x[3] = ws;
+                x[lay.fiber(0)] *= fiber;
+                x[lay.activation(1)] = 0.3 + 0.1 * f;
+                x
+            })
+            .collect();
+        let t = [0.01, 0.02, 0.03];
+        let mut sys = AnkleSystem::new(m, &inputs);
+        let n = base.len();
+        let (mut a, mut b, mut c) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        sys.rhs_stages(t, [&states[0], &states[1], &states[2]], [&mut a, &mut b, &mut c]);
+        let mut cached = vec![0.0; n];
+        sys.rhs(t[2], &states[2], &mut cached);
+        let mut fresh = AnkleSystem::new(m, &inputs);
+        for (k, got) in [&a, &b, &c, &cached].into_iter().enumerate() {
+            let mut want = vec![0.0; n];
+            fresh.rhs(t[k.min(2)], &states[k.min(2)], &mut want);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            proptest::prop_assert_eq!(bits(got), bits(&want), "stage {}", k);
+        }
+    }
+}

@@ -29,6 +29,13 @@ pub trait OdeSystem {
     fn dim(&self) -> usize;
     /// dy = f(t, y). Non-finite values in dy are detected by the integrator.
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]);
+    /// `dy[k] = f(t[k], y[k])` for the three stages of an implicit Runge–Kutta iteration,
+    /// which a system may evaluate side by side; the same values as three [`Self::rhs`].
+    fn rhs_stages(&mut self, t: [f64; 3], y: [&[f64]; 3], dy: [&mut [f64]; 3]) {
+        for ((t, y), dy) in t.into_iter().zip(y).zip(dy) {
+            self.rhs(t, y, dy);
+        }
+    }
     /// Optional sparsity of the Jacobian (bordered block-diagonal) for a faster LU.
     fn structure(&self) -> Option<Structure> {
         None

@@ -130,6 +130,8 @@ pub struct Radau5 {
     f2: Vec<f64>,
     f3: Vec<f64>,
     tmp: Vec<f64>,
+    /// The stage states y + z_k of one Newton iteration.
+    stage_y: [Vec<f64>; 3],
     /// Collocation polynomial of the last step (divided differences).
     cont1: Vec<f64>,
     cont2: Vec<f64>,
@@ -209,6 +211,7 @@ impl Radau5 {
             f2: v(),
             f3: v(),
             tmp: v(),
+            stage_y: [v(), v(), v()],
             cont1: v(),
             cont2: v(),
             cont3: v(),
@@ -294,22 +297,19 @@ impl Radau5 {
         }
     }
 
-    /// One evaluation of the three stages at y + z_k; the values overwrite z_k. Non-finite
-    /// values are not checked here: they reach the Newton increment's norm (`dyno`), which
-    /// is checked once per iteration.
+    /// One evaluation of the three stages at y + z_k (side by side, as the system may); the
+    /// values overwrite z_k. Non-finite values are not checked here: they reach the Newton
+    /// increment's norm (`dyno`), which is checked once per iteration.
     fn eval_stages<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t: [f64; 3], st: &mut Stats) {
-        for (k, tk) in t.into_iter().enumerate() {
-            let z = match k {
-                0 => &mut self.z1,
-                1 => &mut self.z2,
-                _ => &mut self.z3,
-            };
-            for ((s, y), zi) in self.tmp.iter_mut().zip(&self.y).zip(z.iter()) {
-                *s = y + zi;
-            }
-            sys.rhs(tk, &self.tmp, z);
-            st.rhs_evals += 1;
+        let n = self.n;
+        let [s1, s2, s3] = &mut self.stage_y;
+        let (s1, s2, s3) = (&mut s1[..n], &mut s2[..n], &mut s3[..n]);
+        let (y, z1, z2, z3) = (&self.y[..n], &self.z1[..n], &self.z2[..n], &self.z3[..n]);
+        for i in 0..n {
+            (s1[i], s2[i], s3[i]) = (y[i] + z1[i], y[i] + z2[i], y[i] + z3[i]);
         }
+        sys.rhs_stages(t, [s1, s2, s3], [&mut self.z1, &mut self.z2, &mut self.z3]);
+        st.rhs_evals += 3;
     }
 
     /// Simplified Newton iteration for the stage increments z (Hairer's loop at label 40).
