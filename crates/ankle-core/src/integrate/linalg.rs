@@ -79,11 +79,13 @@ pub type RealLu = Lu<f64>;
 pub type ComplexLu = Lu<Complex<f64>>;
 
 impl<T: LuScalar> Lu<T> {
-    /// Buffers for n×n matrices; nothing is allocated afterwards.
+    /// Buffers for n×n matrices. The dense one is allocated by the first dense factor or by
+    /// [`Self::set_structure`] without a (valid) structure, so an integration allocates
+    /// nothing per step, and a bordered one none at all (a complex 40×40 is 25 kB).
     pub fn new(n: usize) -> Self {
         Self {
             n,
-            a: vec![T::from(0.0); n * n],
+            a: Vec::new(),
             piv: vec![0; n],
             ok: false,
             bordered: None,
@@ -101,6 +103,19 @@ impl<T: LuScalar> Lu<T> {
             }
             _ => None,
         };
+        if self.bordered.is_some() {
+            self.a = Vec::new();
+        } else {
+            self.dense_buffer();
+        }
+    }
+
+    /// The n×n dense buffer, allocated on first use.
+    fn dense_buffer(&mut self) -> &mut [T] {
+        if self.a.len() != self.n * self.n {
+            self.a = vec![T::from(0.0); self.n * self.n];
+        }
+        &mut self.a
     }
 
     pub fn dim(&self) -> usize {
@@ -114,9 +129,10 @@ impl<T: LuScalar> Lu<T> {
     {
         assert_eq!(m.shape(), (self.n, self.n), "Lu::factor: matrix shape");
         let n = self.n;
+        let a = self.dense_buffer();
         for i in 0..n {
             for j in 0..n {
-                self.a[i * n + j] = m[(i, j)];
+                a[i * n + j] = m[(i, j)];
             }
         }
         self.factor_in_place()
@@ -138,11 +154,12 @@ impl<T: LuScalar> Lu<T> {
             (self.ok, self.in_bordered) = (true, true);
             return Ok(());
         }
+        let a = self.dense_buffer();
         for i in 0..n {
             for j in 0..n {
-                self.a[i * n + j] = -T::from(jac[(i, j)]);
+                a[i * n + j] = -T::from(jac[(i, j)]);
             }
-            self.a[i * n + i] = self.a[i * n + i] + shift;
+            a[i * n + i] = a[i * n + i] + shift;
         }
         self.factor_in_place()
     }
@@ -274,5 +291,38 @@ mod tests {
         let m = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 4.0]);
         let mut lu = RealLu::new(2);
         assert_eq!(lu.factor(&m), Err(Singular { column: 1 }));
+    }
+
+    /// A workspace set to a bordered structure holds no dense buffer; an explicit dense
+    /// factor still works (and a structure dropped again brings the dense path back).
+    #[test]
+    fn dense_factor_after_a_bordered_structure() {
+        let m = DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 0.5, 1.0, 3.0, 0.0, 0.5, 0.0, 4.0]);
+        let structure = super::super::bordered::Structure {
+            border: vec![0],
+            blocks: vec![[1, 1], [2, 2]],
+        };
+        let x = [1.0, -2.0, 0.5];
+        let product: Vec<f64> = (0..3)
+            .map(|i| (0..3).map(|j| m[(i, j)] * x[j]).sum())
+            .collect();
+        let mut lu = RealLu::new(3);
+        lu.set_structure(Some(&structure));
+        assert!(lu.a.is_empty());
+        let mut b = product.clone();
+        lu.factor_shifted(0.0, &(-&m)).unwrap();
+        lu.solve_in_place(&mut b);
+        lu.factor(&m).unwrap();
+        let mut c = product.clone();
+        lu.solve_in_place(&mut c);
+        lu.set_structure(None);
+        lu.factor_shifted(0.0, &(-&m)).unwrap();
+        let mut d = product;
+        lu.solve_in_place(&mut d);
+        for i in 0..3 {
+            for v in [b[i], c[i], d[i]] {
+                assert!((v - x[i]).abs() < 1e-14, "{b:?} {c:?} {d:?}");
+            }
+        }
     }
 }
