@@ -265,7 +265,7 @@ pub fn simulate_into(
         &problem,
         &options.integrator,
         &mut |sys, k, t, y| {
-            sys.evaluate(t, y, None);
+            sys.evaluate_row(y);
             let row = &mut data[k * width..(k + 1) * width];
             fill_row(
                 model,

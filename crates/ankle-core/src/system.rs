@@ -209,6 +209,57 @@ impl<'a> AnkleSystem<'a> {
         }
     }
 
+    /// Of [`Self::evaluate`], only what an output row reads ([`crate::output::fill_row`]):
+    /// the pose, the ligament forces, each muscle's fibre length and tendon force, and the
+    /// element torque and moment, bit for bit; the rest of `eval` is left stale (no chain
+    /// dynamics, no muscle velocities).
+    pub fn evaluate_row(&mut self, x: &[f64]) {
+        let (model, lay) = (self.model, self.layout);
+        let e = &mut self.eval;
+        e.pose = pose(model, x[0], x[1]);
+        self.paths
+            .evaluate_with(&e.pose, &model.reference_point, &mut e.paths, true);
+        let (lig_paths, mus_paths) = e.paths.split_at(lay.n_ligaments);
+        let (mut tau, mut mom) = ([0.0; 2], Vector3::zeros());
+        let l0 = lay.ligament(0);
+        for (((lig, pk), &x1), force) in self
+            .ligaments
+            .iter()
+            .zip(lig_paths)
+            .zip(&x[l0..l0 + lay.n_ligaments])
+            .zip(e.ligament_forces.iter_mut())
+        {
+            let f = lig.force(pk.length, x1);
+            *force = f;
+            tau[0] -= f * pk.dl_dq[0];
+            tau[1] -= f * pk.dl_dq[1];
+            mom += pk.moment_per_newton * f;
+        }
+        for (l, pk) in self.mtu_lengths.iter_mut().zip(mus_paths) {
+            *l = pk.length;
+        }
+        let (fiber, act, nm) = (lay.fiber(0), lay.activation(0), lay.n_muscles);
+        self.muscle_groups.evaluate_tendons_on(
+            self.simd,
+            &self.prepared,
+            &model.curves,
+            &self.mtu_lengths,
+            &x[fiber..fiber + nm],
+            &x[act..act + nm],
+            &mut e.muscles,
+        );
+        for (st, pk) in e.muscles.iter().zip(mus_paths) {
+            let f = st.tendon_force;
+            tau[0] -= f * pk.dl_dq[0];
+            tau[1] -= f * pk.dl_dq[1];
+            mom += pk.moment_per_newton * f;
+        }
+        e.element_torque = tau;
+        e.element_moment = mom;
+        // `eval` no longer holds a whole evaluation of any state.
+        self.last_t = f64::NAN;
+    }
+
     /// [`Self::evaluate`] without the derivative; without `complete` the net element moment,
     /// the paths' `moment_per_newton` and the paper-law muscles' states other than
     /// [`crate::force::MuscleRates`]' fields may be left stale, as f and the switches do not

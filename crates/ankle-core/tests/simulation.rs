@@ -535,3 +535,58 @@ proptest::proptest! {
         }
     }
 }
+
+/// The imported gait2392 ankle (Thelen2003 muscles, evaluated one by one).
+fn osim_model() -> &'static Model {
+    static M: std::sync::OnceLock<Model> = std::sync::OnceLock::new();
+    M.get_or_init(|| {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../data/sources/gait2392_thelen2003muscle.osim"
+        );
+        Model::from_osim(std::path::Path::new(path), 0.0).unwrap()
+    })
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+    /// An output row from the row-only evaluation is bit for bit the row of a complete one
+    /// (also with a fibre held at its minimum length, and for Thelen2003 muscles), and the
+    /// system evaluates the same state afresh afterwards (nothing stale is reused).
+    #[test]
+    fn row_evaluation_fills_the_complete_row(
+        (qa, qs) in joint_angles(),
+        (wa, ws) in joint_rates(),
+        fiber in 0.95f64..1.05,
+        held in proptest::bool::ANY,
+        osim in proptest::bool::ANY,
+    ) {
+        use ankle_core::integrate::OdeSystem;
+        use ankle_core::output::{column_count, fill_row, Mode};
+        let m = if osim { osim_model() } else { model() };
+        let inputs = Inputs::constant(&ta_excitation(m, 0.4), [0.5, -1.0, 0.2]);
+        let lay = StateLayout::of(m);
+        let mut x = rest_state(m, &inputs, 0.0, [qa, qs]).unwrap();
+        (x[2], x[3]) = (wa, ws);
+        x[lay.fiber(0)] *= fiber;
+        if held {
+            x[lay.fiber(1)] = 0.0;
+        }
+        let a = &x[lay.activation(0)..lay.activation(0) + lay.n_muscles];
+        let width = column_count(m, Mode::Forward);
+        let (mut want, mut got) = (vec![0.0; width], vec![0.0; width]);
+        let mut complete = AnkleSystem::new(m, &inputs);
+        complete.evaluate(0.1, &x, None);
+        fill_row(m, &complete.eval, 0.1, &x, a, None, &mut want);
+        let mut sys = AnkleSystem::new(m, &inputs);
+        let mut before = vec![0.0; x.len()];
+        sys.rhs(0.1, &x, &mut before);
+        sys.evaluate_row(&x);
+        fill_row(m, &sys.eval, 0.1, &x, a, None, &mut got);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        proptest::prop_assert_eq!(bits(&got), bits(&want));
+        let mut after = vec![0.0; x.len()];
+        sys.rhs(0.1, &x, &mut after);
+        proptest::prop_assert_eq!(bits(&after), bits(&before));
+    }
+}

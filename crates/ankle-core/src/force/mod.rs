@@ -223,6 +223,45 @@ impl MuscleGroups {
             out[m] = prepared[m].evaluate(c, mtu_length[m], fiber_length[m], activation[m]);
         }
     }
+
+    crate::simd::dispatch! {
+        /// Of [`Self::evaluate`], only each muscle's `fiber_length` and `tendon_force` (what
+        /// an output row reads; the other fields keep their values), bit for bit.
+        #[allow(clippy::too_many_arguments)]
+        pub fn evaluate_tendons_on(
+            &self: MuscleGroups,
+            simd,
+            prepared: &[PreparedMuscle],
+            c: &MuscleCurves,
+            mtu_length: &[f64],
+            fiber_length: &[f64],
+            activation: &[f64],
+            out: &mut [MuscleState],
+        ) => evaluate_tendons_portable
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn evaluate_tendons_portable(
+        &self,
+        prepared: &[PreparedMuscle],
+        c: &MuscleCurves,
+        mtu_length: &[f64],
+        fiber_length: &[f64],
+        activation: &[f64],
+        out: &mut [MuscleState],
+    ) {
+        for (lanes, index, used) in &self.paper {
+            let (l_mt, l_ce) = (index.map(|m| mtu_length[m]), index.map(|m| fiber_length[m]));
+            let (l_ce, f_t) = lanes.evaluate_tendons(l_mt, l_ce);
+            for (i, &m) in index.iter().enumerate().take(*used) {
+                (out[m].fiber_length, out[m].tendon_force) = (l_ce[i], f_t[i]);
+            }
+        }
+        for &m in &self.single {
+            out[m] = prepared[m].evaluate(c, mtu_length[m], fiber_length[m], activation[m]);
+        }
+    }
 }
 
 /// Activation rate ȧ by the muscle's curve set.

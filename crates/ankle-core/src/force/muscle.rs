@@ -349,6 +349,54 @@ impl<const L: usize> PaperLanes<L> {
         }
     }
 
+    /// Of [`Self::evaluate`], only each lane's fibre length (held at its minimum) and tendon
+    /// force, bit for bit: what an output row reads (no f_l, passive force or velocity).
+    #[inline(always)]
+    pub fn evaluate_tendons(
+        &self,
+        mtu_length: [f64; L],
+        fiber_length: [f64; L],
+    ) -> ([f64; L], [f64; L]) {
+        let (l_ce, r) = self.fiber_geometry(fiber_length);
+        let (_, f_t) = self.tendon(mtu_length, r);
+        (l_ce, lanes::<L>(|i| self.max_isometric_force[i] * f_t[i]))
+    }
+
+    /// The fibre length held at its minimum, and its projection r = l cos θ on the tendon.
+    #[inline(always)]
+    fn fiber_geometry(&self, fiber_length: [f64; L]) -> ([f64; L], [f64; L]) {
+        let (l_min, h) = (&self.min_fiber_length, &self.thickness);
+        // Comparison form keeps a NaN state NaN instead of silently holding it.
+        let l_ce = lanes::<L>(|i| {
+            if fiber_length[i] < l_min[i] {
+                l_min[i]
+            } else {
+                fiber_length[i]
+            }
+        });
+        let r = lanes::<L>(|i| ((l_ce[i] - h[i]) * (l_ce[i] + h[i])).sqrt());
+        (l_ce, r)
+    }
+
+    /// Tendon strain and normalised tendon force from the MTU length and r.
+    #[inline(always)]
+    fn tendon(&self, mtu_length: [f64; L], r: [f64; L]) -> ([f64; L], [f64; L]) {
+        let strain = lanes::<L>(|i| {
+            (mtu_length[i] - r[i] - self.tendon_slack_length[i]) * self.inv_tendon_slack_length[i]
+        });
+        let t_em1 = expm1_lanes(lanes::<L>(|i| self.tendon_rate[i] * strain[i]));
+        // Written so that NaN propagates instead of reading as a slack element.
+        let f_t = lanes::<L>(|i| {
+            let v = t_em1[i] * self.tendon_scale[i];
+            if strain[i] <= 0.0 {
+                0.0
+            } else {
+                v
+            }
+        });
+        (strain, f_t)
+    }
+
     /// The steps both evaluations share: fibre geometry, tendon and passive forces, f_l,
     /// and the fibre velocity from the force equilibrium.
     #[inline(always)]
@@ -359,33 +407,13 @@ impl<const L: usize> PaperLanes<L> {
         fiber_length: [f64; L],
         activation: [f64; L],
     ) -> Kernel<L> {
-        let (l_min, h) = (&self.min_fiber_length, &self.thickness);
-        // Comparison form keeps a NaN state NaN instead of silently holding it.
-        let l_ce = lanes::<L>(|i| {
-            if fiber_length[i] < l_min[i] {
-                l_min[i]
-            } else {
-                fiber_length[i]
-            }
-        });
+        let l_min = &self.min_fiber_length;
         // r = l cos θ; one division gives cos θ = r/l and 1/cos θ = l/r (r ≥ 0.1 l: held).
-        let r = lanes::<L>(|i| ((l_ce[i] - h[i]) * (l_ce[i] + h[i])).sqrt());
+        let (l_ce, r) = self.fiber_geometry(fiber_length);
         let inv = lanes::<L>(|i| (l_ce[i] * r[i]).recip());
-        let strain = lanes::<L>(|i| {
-            (mtu_length[i] - r[i] - self.tendon_slack_length[i]) * self.inv_tendon_slack_length[i]
-        });
+        let (strain, f_t) = self.tendon(mtu_length, r);
         let l_norm = lanes::<L>(|i| l_ce[i] * self.inv_optimal_fiber_length[i]);
-        let t_em1 = expm1_lanes(lanes::<L>(|i| self.tendon_rate[i] * strain[i]));
         let p_em1 = expm1_lanes(lanes::<L>(|i| self.passive_rate[i] * (l_norm[i] - 1.0)));
-        // Written so that NaN propagates instead of reading as a slack element.
-        let f_t = lanes::<L>(|i| {
-            let v = t_em1[i] * self.tendon_scale[i];
-            if strain[i] <= 0.0 {
-                0.0
-            } else {
-                v
-            }
-        });
         let f_pe = lanes::<L>(|i| {
             let v = p_em1[i] * self.passive_scale[i];
             if l_norm[i] - 1.0 <= 0.0 {
