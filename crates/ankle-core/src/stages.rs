@@ -89,11 +89,13 @@ fn const_mat_vec(m: &Matrix3<f64>, v: &V3) -> V3 {
 
 #[inline(always)]
 fn mat_mat(a: &M3, b: &M3) -> M3 {
-    [0, 1, 2].map(|r| {
+    // Rows spelled out: `[0, 1, 2].map` is not inlined (a call per product).
+    let row = |r: usize| {
         map3(|c| {
             map(|i| b[0][c][i] * a[r][0][i] + b[1][c][i] * a[r][1][i] + b[2][c][i] * a[r][2][i])
         })
-    })
+    };
+    [row(0), row(1), row(2)]
 }
 
 /// [`crate::kinematics::joint_displacement`] per lane: rotation and translation.
