@@ -265,7 +265,13 @@ pub fn simulate_into(
         &problem,
         &options.integrator,
         &mut |sys, k, t, y| {
-            sys.evaluate_row(y);
+            // At a knot the integrator has stopped and starts its next step with f there:
+            // a complete evaluation is reused by it. Elsewhere only what the row reads.
+            if knots.binary_search_by(|k| k.total_cmp(&t)).is_ok() {
+                sys.evaluate(t, y, None);
+            } else {
+                sys.evaluate_row(y);
+            }
             let row = &mut data[k * width..(k + 1) * width];
             fill_row(
                 model,
@@ -417,7 +423,7 @@ impl OdeSystem for PrescribedSystem<'_> {
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         self.set_joints(t);
         self.full[4..].copy_from_slice(y);
-        self.inner.evaluate(t, &self.full, Some(&mut self.full_dx));
+        self.inner.rhs(t, &self.full, &mut self.full_dx);
         dy.copy_from_slice(&self.full_dx[4..]);
     }
     /// The internal states couple only within each element: block diagonal, no border.

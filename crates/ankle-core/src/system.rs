@@ -212,8 +212,14 @@ impl<'a> AnkleSystem<'a> {
     /// Of [`Self::evaluate`], only what an output row reads ([`crate::output::fill_row`]):
     /// the pose, the ligament forces, each muscle's fibre length and tendon force, and the
     /// element torque and moment, bit for bit; the rest of `eval` is left stale (no chain
-    /// dynamics, no muscle velocities).
+    /// dynamics, no muscle velocities), unless the last evaluation was of `x`.
     pub fn evaluate_row(&mut self, x: &[f64]) {
+        // The last evaluation was of this state: what it holds stays valid (a row writes the
+        // same values), and a complete one already holds the row.
+        let same = x == self.last_x.as_slice();
+        if same && self.last_complete {
+            return;
+        }
         let (model, lay) = (self.model, self.layout);
         let e = &mut self.eval;
         e.pose = pose(model, x[0], x[1]);
@@ -256,8 +262,10 @@ impl<'a> AnkleSystem<'a> {
         }
         e.element_torque = tau;
         e.element_moment = mom;
-        // `eval` no longer holds a whole evaluation of any state.
-        self.last_t = f64::NAN;
+        if !same {
+            // `eval` no longer holds a whole evaluation of any state.
+            self.last_t = f64::NAN;
+        }
     }
 
     /// [`Self::evaluate`] without the derivative; without `complete` the net element moment,
