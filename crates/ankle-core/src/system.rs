@@ -301,23 +301,6 @@ impl<'a> AnkleSystem<'a> {
     /// [`Self::compute`] with the joint-only steps taken: the pose in `eval.pose`, the chain
     /// dynamics `d`.
     fn compute_given(&mut self, t: f64, x: &[f64], complete: bool, d: &ChainDynamics<2>) {
-        self.compute_given_on(self.simd, t, x, complete, d);
-    }
-
-    crate::simd::dispatch! {
-        /// [`Self::compute_given`] in the given build (scalar code, in three-operand form).
-        fn compute_given_on(
-            &mut self: AnkleSystem,
-            simd,
-            t: f64,
-            x: &[f64],
-            complete: bool,
-            d: &ChainDynamics<2>,
-        ) => compute_given_portable
-    }
-
-    #[inline(always)]
-    fn compute_given_portable(&mut self, t: f64, x: &[f64], complete: bool, d: &ChainDynamics<2>) {
         let model = self.model;
         let lay = self.layout;
         let e = &mut self.eval;
