@@ -5,7 +5,9 @@
 # Reports each side's median and the median of the per-pair ratios new/base, per process, and
 # the median ratio over PROCS processes: a process's layout in memory (address-space
 # randomisation) moves one side by up to 10 % on some CPUs, the same binary alike every time.
-#   bench/ab/run.sh [BASE=HEAD~1] [ROUNDS=300] [PROCS=7] [osim]
+#   bench/ab/run.sh [BASE=HEAD~1] [ROUNDS=300] [PROCS=7] [osim] [warm]
+# (`warm`: each timed call right after an untimed one of the same side, as in criterion's
+# loop; without it, right after the other side's, i.e. with colder caches.)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 base_rev="${1:-HEAD~1}"

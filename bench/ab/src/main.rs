@@ -79,6 +79,7 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let rounds: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(200);
     let osim = args.iter().any(|a| a == "osim");
+    let warm = args.iter().any(|a| a == "warm");
     let (ca, cb) = (a::setup(osim), b::setup(osim));
     let (mut ra, mut rb) = (a::setup(osim), b::setup(osim));
     let (mut ta, mut tb, mut ratio, mut rha, mut rhb, mut rr) =
@@ -89,7 +90,12 @@ fn main() {
     }
     for k in 0..rounds {
         let first_a = k % 2 == 0;
+        // `warm`: each timed call follows an untimed one of the same side (caches and
+        // predictors warm, as in criterion's loop); else right after the other side's.
         let time = |f: &dyn Fn()| {
+            if warm {
+                f();
+            }
             let t0 = Instant::now();
             f();
             t0.elapsed().as_secs_f64() * 1e3
