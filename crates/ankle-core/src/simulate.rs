@@ -474,7 +474,8 @@ pub fn prescribe(
     let cols = columns(model, Mode::Prescribed);
     let width = cols.len();
     let mut data = vec![0.0; t_out.len() * width];
-    let mut sys = PrescribedSystem::new(AnkleSystem::new(model, inputs), qa, qs, &x0);
+    let inner = AnkleSystem::new(model, inputs).with_prescribed_joints();
+    let mut sys = PrescribedSystem::new(inner, qa, qs, &x0);
     let mut knots: Vec<f64> = inputs.knots();
     knots.extend_from_slice(&motion.times);
     knots.sort_by(|a, b| a.total_cmp(b));
@@ -559,7 +560,8 @@ mod tests {
             x0[lay.fiber(j)] *= 1.01;
             x0[lay.activation(j)] = 0.3;
         }
-        let mut sys = PrescribedSystem::new(AnkleSystem::new(&m, &inputs), qa, qs, &x0);
+        let inner = AnkleSystem::new(&m, &inputs).with_prescribed_joints();
+        let mut sys = PrescribedSystem::new(inner, qa, qs, &x0);
         let y = x0[4..].to_vec();
         let n = y.len();
         assert!(sys.structure().unwrap().is_valid(n));

@@ -4,7 +4,7 @@
 //! a (activations)]`. Evaluation: inputs → pose → element paths → element forces →
 //! generalised forces → `M q̈ = τ − c` → state derivative. Nothing here allocates.
 
-use nalgebra::{Matrix2, Vector2, Vector3};
+use nalgebra::{Matrix2, SVector, Vector2, Vector3};
 
 use crate::dynamics::{ankle_dynamics, ChainDynamics};
 use crate::force::muscle::MuscleState;
@@ -159,6 +159,8 @@ pub struct AnkleSystem<'a> {
     /// Radau's three stages' joint-only steps, side by side.
     joints: JointStages,
     simd: Simd,
+    /// The joints follow a prescribed motion ([`Self::with_prescribed_joints`]).
+    prescribed_joints: bool,
 }
 
 impl<'a> AnkleSystem<'a> {
@@ -198,6 +200,7 @@ impl<'a> AnkleSystem<'a> {
             scratch_states: vec![MuscleState::default(); model.n_muscles()],
             joints: JointStages::new(model),
             simd: Simd::detect(),
+            prescribed_joints: false,
         }
     }
 
@@ -292,8 +295,26 @@ impl<'a> AnkleSystem<'a> {
         &self.switch_values
     }
 
+    /// The same system with its joints driven from outside (a prescribed motion): evaluations
+    /// that are not complete skip the chain dynamics, whose q̈ the joints do not follow, and
+    /// leave `eval`'s mass matrix, bias, gravity torque and q̈ stale (q̈ written as zero).
+    pub fn with_prescribed_joints(mut self) -> Self {
+        self.prescribed_joints = true;
+        self
+    }
+
     fn compute(&mut self, t: f64, x: &[f64], complete: bool) {
         self.eval.pose = pose(self.model, x[0], x[1]);
+        if self.prescribed_joints && !complete {
+            let stale = ChainDynamics {
+                mass_matrix: self.eval.mass_matrix,
+                bias: SVector::from(self.eval.bias),
+                gravity_torque: SVector::from(self.eval.gravity_torque),
+            };
+            self.compute_given(t, x, complete, &stale);
+            self.eval.qddot = [0.0; 2];
+            return;
+        }
         let d = ankle_dynamics(self.model, &self.eval.pose, [x[2], x[3]]);
         self.compute_given(t, x, complete, &d);
     }
