@@ -4,7 +4,7 @@
 //! a (activations)]`. Evaluation: inputs → pose → element paths → element forces →
 //! generalised forces → `M q̈ = τ − c` → state derivative. Nothing here allocates.
 
-use nalgebra::{Matrix2, SVector, Vector2, Vector3};
+use nalgebra::{Matrix2, Vector2, Vector3};
 
 use crate::dynamics::{ankle_dynamics, ChainDynamics};
 use crate::force::muscle::MuscleState;
@@ -238,12 +238,14 @@ impl<'a> AnkleSystem<'a> {
             .zip(&x[l0..l0 + lay.n_ligaments])
             .zip(e.ligament_forces.iter_mut())
         {
-            let f = lig.force(pk.length, x1);
-            *force = f;
-            tau[0] -= f * pk.dl_dq[0];
-            tau[1] -= f * pk.dl_dq[1];
-            mom += pk.moment_per_newton * f;
+            *force = lig.force(pk.length, x1);
         }
+        add_tensions(
+            e.ligament_forces.iter().copied(),
+            lig_paths,
+            &mut tau,
+            &mut mom,
+        );
         for (l, pk) in self.mtu_lengths.iter_mut().zip(mus_paths) {
             *l = pk.length;
         }
@@ -257,12 +259,8 @@ impl<'a> AnkleSystem<'a> {
             &x[act..act + nm],
             &mut e.muscles,
         );
-        for (st, pk) in e.muscles.iter().zip(mus_paths) {
-            let f = st.tendon_force;
-            tau[0] -= f * pk.dl_dq[0];
-            tau[1] -= f * pk.dl_dq[1];
-            mom += pk.moment_per_newton * f;
-        }
+        let tendon_forces = e.muscles.iter().map(|st| st.tendon_force);
+        add_tensions(tendon_forces, mus_paths, &mut tau, &mut mom);
         e.element_torque = tau;
         e.element_moment = mom;
         if !same {
@@ -296,8 +294,9 @@ impl<'a> AnkleSystem<'a> {
     }
 
     /// The same system with its joints driven from outside (a prescribed motion): evaluations
-    /// that are not complete skip the chain dynamics, whose q̈ the joints do not follow, and
-    /// leave `eval`'s mass matrix, bias, gravity torque and q̈ stale (q̈ written as zero).
+    /// that are not complete skip the chain dynamics, whose q̈ the joints do not follow: they
+    /// write q̈ as zero and leave `eval`'s external torque, mass matrix, bias and gravity
+    /// torque stale.
     pub fn with_prescribed_joints(mut self) -> Self {
         self.prescribed_joints = true;
         self
@@ -306,22 +305,17 @@ impl<'a> AnkleSystem<'a> {
     fn compute(&mut self, t: f64, x: &[f64], complete: bool) {
         self.eval.pose = pose(self.model, x[0], x[1]);
         if self.prescribed_joints && !complete {
-            let stale = ChainDynamics {
-                mass_matrix: self.eval.mass_matrix,
-                bias: SVector::from(self.eval.bias),
-                gravity_torque: SVector::from(self.eval.gravity_torque),
-            };
-            self.compute_given(t, x, complete, &stale);
-            self.eval.qddot = [0.0; 2];
-            return;
+            self.compute_given(t, x, complete, None);
+        } else {
+            let d = ankle_dynamics(self.model, &self.eval.pose, [x[2], x[3]]);
+            self.compute_given(t, x, complete, Some(&d));
         }
-        let d = ankle_dynamics(self.model, &self.eval.pose, [x[2], x[3]]);
-        self.compute_given(t, x, complete, &d);
     }
 
     /// [`Self::compute`] with the joint-only steps taken: the pose in `eval.pose`, the chain
-    /// dynamics `d`.
-    fn compute_given(&mut self, t: f64, x: &[f64], complete: bool, d: &ChainDynamics<2>) {
+    /// dynamics `d` (`None`: joints driven from outside, q̈ set to zero and the external and
+    /// dynamic torques left as they were).
+    fn compute_given(&mut self, t: f64, x: &[f64], complete: bool, d: Option<&ChainDynamics<2>>) {
         let model = self.model;
         let lay = self.layout;
         let e = &mut self.eval;
@@ -380,6 +374,10 @@ impl<'a> AnkleSystem<'a> {
         e.element_torque = tau;
         e.element_moment = mom;
 
+        let Some(d) = d else {
+            e.qddot = [0.0; 2];
+            return;
+        };
         let jac = e.pose.foot_jacobian();
         let te = jac.transpose() * e.external_moment;
         e.external_torque = [te[0], te[1]];
@@ -443,6 +441,22 @@ impl<'a> AnkleSystem<'a> {
     }
 }
 
+/// Elements' tensions into the generalised forces (τ −= f ∂l/∂q) and the net moment on the
+/// foot (Σ f · moment per newton), in element order: an output row's sums, the same
+/// operations as [`AnkleSystem::evaluate`]'s (whose loops stay fused with the forces).
+fn add_tensions(
+    forces: impl Iterator<Item = f64>,
+    paths: &[PathKinematics],
+    tau: &mut [f64; 2],
+    mom: &mut Vector3<f64>,
+) {
+    for (f, pk) in forces.zip(paths) {
+        tau[0] -= f * pk.dl_dq[0];
+        tau[1] -= f * pk.dl_dq[1];
+        *mom += pk.moment_per_newton * f;
+    }
+}
+
 /// 2×2 solve by Cramer's rule (the mass matrix is symmetric positive definite).
 #[inline]
 pub fn solve2(m: &Matrix2<f64>, b: &Vector2<f64>) -> Vector2<f64> {
@@ -473,7 +487,7 @@ impl OdeSystem for AnkleSystem<'_> {
         for (k, dy) in dy.into_iter().enumerate() {
             self.eval.pose = self.joints.poses[k];
             let d = self.joints.dynamics[k];
-            self.compute_given(t[k], y[k], false, &d);
+            self.compute_given(t[k], y[k], false, Some(&d));
             self.write_derivative(y[k], dy);
         }
         self.last_t = t[2];

@@ -897,7 +897,8 @@ proptest! {
 proptest! {
     /// The lane kernel (four paper-law muscles at once, vector instructions) gives bit for
     /// bit what each muscle's own evaluation gives, in every SIMD build the CPU runs, across held, slack, passive, shortening,
-    /// lengthening and guard states, and so does its rates-only form in the fields it writes;
+    /// lengthening and guard states, and so do its rates-only and output-row forms in the
+    /// fields they write;
     /// and the spline's lane lookup what its binary search gives.
     #[test]
     fn muscle_groups_match_single_evaluations(
@@ -932,6 +933,18 @@ proptest! {
                     ..marker
                 };
                 prop_assert!(format!("{got:?}") == format!("{expect:?}"), "{simd:?} muscle {m} rates: {got:?} vs {expect:?}");
+            }
+            // The output-row evaluation: fibre length and tendon force only, likewise.
+            let mut tendons = vec![marker; 11];
+            groups.evaluate_tendons_on(simd, &prepared, &c, &mtu[..11], &fiber[..11], &act[..11], &mut tendons);
+            for m in 0..11 {
+                let (got, want) = (&tendons[m], &out[m]);
+                let expect = MuscleState {
+                    fiber_length: want.fiber_length,
+                    tendon_force: want.tendon_force,
+                    ..marker
+                };
+                prop_assert!(format!("{got:?}") == format!("{expect:?}"), "{simd:?} muscle {m} tendons: {got:?} vs {expect:?}");
             }
         }
         let x: [f64; 4] = [fiber[0] * 10.0, fiber[1] * 10.0, mtu[2] * 3.0, f64::NAN];
