@@ -4,6 +4,7 @@
 use super::curves::MuscleCurves;
 use super::muscle::{MuscleConstants, MuscleParams};
 use crate::error::{AnkleError, Result};
+use crate::simd::Simd;
 
 /// How far past the tendon's slack length (in optimal fibre lengths) a fibre with nothing to
 /// balance starts in [`static_equilibrium_fiber_length`].
@@ -36,97 +37,118 @@ pub fn static_equilibrium_fiber_length(
     mtu_length: f64,
     activation: f64,
 ) -> Result<f64> {
-    let describe = || {
-        format!(
-            "mtu_length = {mtu_length} m, activation = {activation}, Fmax = {} N, l_opt = {} m, \
-             l_ts = {} m, pennation = {} rad",
-            p.max_isometric_force,
-            p.optimal_fiber_length,
-            p.tendon_slack_length,
-            p.pennation_at_optimal
-        )
-    };
-    let fail = |message: String| AnkleError::Numerical {
-        what: "muscle static equilibrium".into(),
-        message,
-    };
-    if !(mtu_length.is_finite() && activation.is_finite()) {
-        return Err(fail(format!("non-finite input: {}", describe())));
+    Equilibrium { p, c }.solve_on(Simd::detect(), mtu_length, activation)
+}
+
+/// One muscle's parameters and curves, for the vector builds of its equilibrium search (the
+/// scan's four points per residual are one vector operation each there).
+struct Equilibrium<'a> {
+    p: &'a MuscleParams,
+    c: &'a MuscleCurves,
+}
+
+impl Equilibrium<'_> {
+    crate::simd::dispatch! {
+        /// [`static_equilibrium_fiber_length`] in the given build (the same result in every build).
+        fn solve_on(&self: Equilibrium, simd, mtu_length: f64, activation: f64) -> Result<f64>
+            => solve_portable
     }
-    let a = activation.max(0.0);
-    let k = MuscleConstants::new(p, c);
-    let residual = |l_ce: f64| residual_lanes(&k, c, mtu_length, a, [l_ce])[0];
-    let scan_residuals = |l_ce: [f64; SCAN_LANES]| residual_lanes(&k, c, mtu_length, a, l_ce);
-    let l_min = p.min_fiber_length();
-    let along_slack = mtu_length - p.tendon_slack_length;
-    if along_slack <= l_min * p.cos_pennation(l_min) {
-        return Ok(l_min);
-    }
-    let r_min = residual(l_min);
-    if !r_min.is_finite() {
-        return Err(fail(format!(
-            "non-finite force at the minimum fibre length {l_min} m: {}",
+
+    #[inline(always)]
+    fn solve_portable(&self, mtu_length: f64, activation: f64) -> Result<f64> {
+        let (p, c) = (self.p, self.c);
+        let describe = || {
+            format!(
+                "mtu_length = {mtu_length} m, activation = {activation}, Fmax = {} N, l_opt = {} m, \
+                 l_ts = {} m, pennation = {} rad",
+                p.max_isometric_force,
+                p.optimal_fiber_length,
+                p.tendon_slack_length,
+                p.pennation_at_optimal
+            )
+        };
+        let fail = |message: String| AnkleError::Numerical {
+            what: "muscle static equilibrium".into(),
+            message,
+        };
+        if !(mtu_length.is_finite() && activation.is_finite()) {
+            return Err(fail(format!("non-finite input: {}", describe())));
+        }
+        let a = activation.max(0.0);
+        let k = MuscleConstants::new(p, c);
+        let residual = |l_ce: f64| residual_lanes(&k, c, mtu_length, a, [l_ce])[0];
+        let scan_residuals = |l_ce: [f64; SCAN_LANES]| residual_lanes(&k, c, mtu_length, a, l_ce);
+        let l_min = p.min_fiber_length();
+        let along_slack = mtu_length - p.tendon_slack_length;
+        if along_slack <= l_min * p.cos_pennation(l_min) {
+            return Ok(l_min);
+        }
+        let r_min = residual(l_min);
+        if !r_min.is_finite() {
+            return Err(fail(format!(
+                "non-finite force at the minimum fibre length {l_min} m: {}",
+                describe()
+            )));
+        }
+        if r_min <= 0.0 {
+            return Ok(l_min);
+        }
+        let l_slack = along_slack.hypot(k.mtu.thickness);
+        // A root with the tendon (nearly) at slack and nothing to balance: every fibre a little
+        // longer balances too; take one SLACK_MARGIN longer, so the state does not start on the
+        // tendon's slack kink (where an implicit integrator's simplified Newton iteration fails).
+        let margin = SLACK_MARGIN * p.optimal_fiber_length;
+        let off_slack_kink = |l: f64| {
+            let near_kink = l > l_slack - margin;
+            if near_kink && residual(l) == 0.0 && residual(l.max(l_slack) + margin) == 0.0 {
+                l.max(l_slack) + margin
+            } else {
+                l
+            }
+        };
+        // Without activation the residual is non-increasing in l_ce (the tendon shortens, the
+        // passive force and cos θ grow), so its first root needs no scan.
+        let intervals = if a > 0.0 {
+            EQUILIBRIUM_SCAN_INTERVALS
+        } else {
+            1
+        };
+        let scan_point = |i: usize| {
+            if i >= intervals {
+                l_slack
+            } else {
+                l_min + (l_slack - l_min) * (i as f64 / intervals as f64)
+            }
+        };
+        let (mut l0, mut r0) = (l_min, r_min);
+        // SCAN_LANES points per evaluation, then in order as a one-at-a-time scan would see them.
+        for first in (1..=intervals).step_by(SCAN_LANES) {
+            let points: [f64; SCAN_LANES] = std::array::from_fn(|j| scan_point(first + j));
+            let values = scan_residuals(points);
+            for (&l1, &r1) in points.iter().zip(&values).take(intervals + 1 - first) {
+                if !r1.is_finite() {
+                    return Err(fail(format!(
+                        "non-finite force at fibre length {l1} m: {}",
+                        describe()
+                    )));
+                }
+                if r1 <= 0.0 {
+                    return Ok(off_slack_kink(bracketed_root(&residual, l0, r0, l1, r1)));
+                }
+                (l0, r0) = (l1, r1);
+            }
+        }
+        // At l_slack the tendon force is zero up to round-off, so a positive residual there is
+        // round-off of a tendon exactly at slack with no fibre force to balance.
+        if r0 <= 1e-12 {
+            return Ok(off_slack_kink(l_slack));
+        }
+        Err(fail(format!(
+            "no sign change of tendon minus fibre force on [{l_min}, {l_slack}] m \
+             (residual {r0:e} at the slack end): {}",
             describe()
-        )));
+        )))
     }
-    if r_min <= 0.0 {
-        return Ok(l_min);
-    }
-    let l_slack = along_slack.hypot(k.mtu.thickness);
-    // A root with the tendon (nearly) at slack and nothing to balance: every fibre a little
-    // longer balances too; take one SLACK_MARGIN longer, so the state does not start on the
-    // tendon's slack kink (where an implicit integrator's simplified Newton iteration fails).
-    let margin = SLACK_MARGIN * p.optimal_fiber_length;
-    let off_slack_kink = |l: f64| {
-        let near_kink = l > l_slack - margin;
-        if near_kink && residual(l) == 0.0 && residual(l.max(l_slack) + margin) == 0.0 {
-            l.max(l_slack) + margin
-        } else {
-            l
-        }
-    };
-    // Without activation the residual is non-increasing in l_ce (the tendon shortens, the
-    // passive force and cos θ grow), so its first root needs no scan.
-    let intervals = if a > 0.0 {
-        EQUILIBRIUM_SCAN_INTERVALS
-    } else {
-        1
-    };
-    let scan_point = |i: usize| {
-        if i >= intervals {
-            l_slack
-        } else {
-            l_min + (l_slack - l_min) * (i as f64 / intervals as f64)
-        }
-    };
-    let (mut l0, mut r0) = (l_min, r_min);
-    // SCAN_LANES points per evaluation, then in order as a one-at-a-time scan would see them.
-    for first in (1..=intervals).step_by(SCAN_LANES) {
-        let points: [f64; SCAN_LANES] = std::array::from_fn(|j| scan_point(first + j));
-        let values = scan_residuals(points);
-        for (&l1, &r1) in points.iter().zip(&values).take(intervals + 1 - first) {
-            if !r1.is_finite() {
-                return Err(fail(format!(
-                    "non-finite force at fibre length {l1} m: {}",
-                    describe()
-                )));
-            }
-            if r1 <= 0.0 {
-                return Ok(off_slack_kink(bracketed_root(&residual, l0, r0, l1, r1)));
-            }
-            (l0, r0) = (l1, r1);
-        }
-    }
-    // At l_slack the tendon force is zero up to round-off, so a positive residual there is
-    // round-off of a tendon exactly at slack with no fibre force to balance.
-    if r0 <= 1e-12 {
-        return Ok(off_slack_kink(l_slack));
-    }
-    Err(fail(format!(
-        "no sign change of tendon minus fibre force on [{l_min}, {l_slack}] m \
-         (residual {r0:e} at the slack end): {}",
-        describe()
-    )))
 }
 
 /// Tendon minus fibre force along the path, over Fmax, at ṽ = 0, at fibre lengths `l_ce`:
@@ -305,6 +327,30 @@ mod tests {
             // muscles' residuals, once scanned): superlinear, about half bisection's ~55 at most.
             if shape < 2 && stiffness * (below + above) < 6.0 {
                 prop_assert!(fast_calls <= 30, "{fast_calls} evaluations at a simple root");
+            }
+        }
+    }
+
+    proptest! {
+        /// Every vector build finds the same rest fibre length, bit for bit, for each of the
+        /// default model's muscles over lengths and activations (slack, scanned, held).
+        #[test]
+        fn every_build_finds_the_same_root(stretch in 0.85f64..1.1, activation in 0.0f64..1.0) {
+            let model = crate::model::Model::default_model();
+            for m in &model.muscles {
+                let p = &m.params;
+                let l_mt = stretch * (p.tendon_slack_length + p.optimal_fiber_length);
+                let e = Equilibrium { p, c: &model.curves };
+                let portable = e.solve_on(Simd::Portable, l_mt, activation);
+                prop_assert!(portable.is_ok(), "{:?}", portable);
+                for simd in Simd::supported() {
+                    let other = e.solve_on(simd, l_mt, activation);
+                    match (&portable, &other) {
+                        (Ok(a), Ok(b)) => prop_assert_eq!(a.to_bits(), b.to_bits(), "{:?}", simd),
+                        (Err(_), Err(_)) => {}
+                        _ => prop_assert!(false, "{:?}: {:?} vs {:?}", simd, portable, other),
+                    }
+                }
             }
         }
     }
