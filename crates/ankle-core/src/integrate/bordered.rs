@@ -83,11 +83,29 @@ pub struct BorderedLu<T> {
     /// The columns of `B[border, blocks]` that are not all zero, with their unknown (the
     /// ankle's activation columns are zero).
     coupling: Vec<(usize, [f64; MAX_BORDER])>,
+    /// The structure's entries of B, gathered by [`Self::load`]: a matrix is factored with
+    /// several shifts, and its entries are read from the dense Jacobian only once.
+    entries: Entries,
     /// LU of the Schur complement (row-major, pivots applied in order) and the inverses of
     /// its diagonal.
     schur: [[T; MAX_BORDER]; MAX_BORDER],
     schur_piv: [usize; MAX_BORDER],
     schur_diag_inv: [T; MAX_BORDER],
+}
+
+/// One unknown's entries in the border rows or columns (the first `NB` used).
+type BorderLine = [f64; MAX_BORDER];
+
+/// B's entries that a factorisation reads, in the order it reads them.
+#[derive(Debug, Clone)]
+struct Entries {
+    /// B[border, border].
+    border: [[f64; MAX_BORDER]; MAX_BORDER],
+    /// Per 1×1 block `[i, i]`: B[i, i], B[i, border] and B[border, i].
+    single: Vec<(f64, BorderLine, BorderLine)>,
+    /// Per 2×2 block `[i, j]`: B[i, i], B[i, j], B[j, i], B[j, j]; B[i, border], B[j, border];
+    /// B[border, i], B[border, j].
+    pair: Vec<([f64; 4], [BorderLine; 2], [BorderLine; 2])>,
 }
 
 impl<T: LuScalar> BorderedLu<T> {
@@ -106,6 +124,7 @@ impl<T: LuScalar> BorderedLu<T> {
             .copied()
             .collect();
         let rows = n - structure.border.len();
+        let (n_singles, n_pairs) = (singles.len(), pairs.len());
         Self {
             n,
             single_inv: vec![zero; singles.len()],
@@ -114,6 +133,11 @@ impl<T: LuScalar> BorderedLu<T> {
             pairs,
             w_rows: Vec::with_capacity(rows),
             coupling: Vec::with_capacity(rows),
+            entries: Entries {
+                border: [[0.0; MAX_BORDER]; MAX_BORDER],
+                single: vec![(0.0, [0.0; MAX_BORDER], [0.0; MAX_BORDER]); n_singles],
+                pair: vec![([0.0; 4], [[0.0; MAX_BORDER]; 2], [[0.0; MAX_BORDER]; 2]); n_pairs],
+            },
             schur: [[zero; MAX_BORDER]; MAX_BORDER],
             schur_piv: [0; MAX_BORDER],
             schur_diag_inv: [zero; MAX_BORDER],
@@ -133,45 +157,75 @@ impl<T: LuScalar> BorderedLu<T> {
         shift: T,
         entry: impl Fn(usize, usize) -> f64,
     ) -> Result<(), Singular> {
-        with_border!(self.structure.border.len(), self.factor_nb(shift, &entry))
+        self.load(entry);
+        self.factor_loaded(shift)
+    }
+
+    /// Keeps B's entries of the structure (`entry(i, j)` is B's entry (i, j)) for
+    /// [`Self::factor_loaded`]. Allocates nothing.
+    pub fn load(&mut self, entry: impl Fn(usize, usize) -> f64) {
+        let border = &self.structure.border;
+        let e = &mut self.entries;
+        for (p, &row) in border.iter().enumerate() {
+            for (q, &col) in border.iter().enumerate() {
+                e.border[p][q] = entry(row, col);
+            }
+        }
+        let row = |i: usize| -> [f64; MAX_BORDER] {
+            std::array::from_fn(|c| border.get(c).map_or(0.0, |&b| entry(i, b)))
+        };
+        let col = |i: usize| -> [f64; MAX_BORDER] {
+            std::array::from_fn(|p| border.get(p).map_or(0.0, |&b| entry(b, i)))
+        };
+        for (slot, &i) in e.single.iter_mut().zip(&self.singles) {
+            *slot = (entry(i, i), row(i), col(i));
+        }
+        for (slot, &[i, j]) in e.pair.iter_mut().zip(&self.pairs) {
+            let block = [entry(i, i), entry(i, j), entry(j, i), entry(j, j)];
+            *slot = (block, [row(i), row(j)], [col(i), col(j)]);
+        }
+    }
+
+    /// Factor `shift·I + B` with the entries of the last [`Self::load`]. Allocates nothing.
+    pub fn factor_loaded(&mut self, shift: T) -> Result<(), Singular> {
+        with_border!(self.structure.border.len(), self.factor_nb(shift))
     }
 
     // Index loops read as the matrix algebra they are.
     #[allow(clippy::needless_range_loop)]
-    fn factor_nb<const NB: usize>(
-        &mut self,
-        shift: T,
-        entry: &impl Fn(usize, usize) -> f64,
-    ) -> Result<(), Singular> {
+    fn factor_nb<const NB: usize>(&mut self, shift: T) -> Result<(), Singular> {
         let zero = T::from(0.0);
         let ok = |v: T| {
             let m = v.magnitude();
             m > 0.0 && m.is_finite()
         };
         let border: [usize; NB] = std::array::from_fn(|p| self.structure.border[p]);
+        let e = &self.entries;
         let mut s = [[zero; NB]; NB];
-        for (p, &row) in border.iter().enumerate() {
-            for (q, &col) in border.iter().enumerate() {
-                s[p][q] = T::from(entry(row, col));
+        for p in 0..NB {
+            for q in 0..NB {
+                s[p][q] = T::from(e.border[p][q]);
             }
             s[p][p] = s[p][p] + shift;
         }
         self.w_rows.clear();
         self.coupling.clear();
-        for (k, &i) in self.singles.iter().enumerate() {
-            let e = shift + T::from(entry(i, i));
-            if !ok(e) {
+        for ((k, &i), (diag, row, col)) in self.singles.iter().enumerate().zip(&e.single) {
+            let d = shift + T::from(*diag);
+            if !ok(d) {
                 return Err(Singular { column: i });
             }
-            let inv = T::from(1.0) / e;
+            let inv = T::from(1.0) / d;
             self.single_inv[k] = inv;
-            let w: [T; NB] = std::array::from_fn(|c| inv.scale(entry(i, border[c])));
-            let col: [f64; NB] = std::array::from_fn(|p| entry(border[p], i));
+            let w: [T; NB] = std::array::from_fn(|c| inv.scale(row[c]));
+            let col: [f64; NB] = std::array::from_fn(|p| col[p]);
             eliminate(&mut self.w_rows, &mut self.coupling, &mut s, i, &w, &col);
         }
-        for (k, &[i, j]) in self.pairs.iter().enumerate() {
-            let (q, r) = (entry(i, j), entry(j, i));
-            let (p, t) = (shift + T::from(entry(i, i)), shift + T::from(entry(j, j)));
+        for ((k, &[i, j]), (block, [bi, bj], [ci, cj])) in
+            self.pairs.iter().enumerate().zip(&e.pair)
+        {
+            let [a, q, r, b] = *block;
+            let (p, t) = (shift + T::from(a), shift + T::from(b));
             let det = p * t - T::from(q * r);
             if !ok(det) {
                 return Err(Singular { column: i });
@@ -179,14 +233,10 @@ impl<T: LuScalar> BorderedLu<T> {
             let d = T::from(1.0) / det;
             let m = [t * d, -d.scale(q), -d.scale(r), p * d];
             self.pair_inv[k] = m;
-            let (bi, bj): ([f64; NB], [f64; NB]) = (
-                std::array::from_fn(|c| entry(i, border[c])),
-                std::array::from_fn(|c| entry(j, border[c])),
-            );
             let wi: [T; NB] = std::array::from_fn(|c| m[0].scale(bi[c]) + m[1].scale(bj[c]));
             let wj: [T; NB] = std::array::from_fn(|c| m[2].scale(bi[c]) + m[3].scale(bj[c]));
-            let ci: [f64; NB] = std::array::from_fn(|p| entry(border[p], i));
-            let cj: [f64; NB] = std::array::from_fn(|p| entry(border[p], j));
+            let ci: [f64; NB] = std::array::from_fn(|p| ci[p]);
+            let cj: [f64; NB] = std::array::from_fn(|p| cj[p]);
             eliminate(&mut self.w_rows, &mut self.coupling, &mut s, i, &wi, &ci);
             eliminate(&mut self.w_rows, &mut self.coupling, &mut s, j, &wj, &cj);
         }

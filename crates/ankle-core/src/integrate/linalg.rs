@@ -140,20 +140,44 @@ impl<T: LuScalar> Lu<T> {
 
     /// Factors `shift·I − jac`, the iteration matrix of implicit Runge–Kutta methods.
     pub fn factor_shifted(&mut self, shift: T, jac: &DMatrix<f64>) -> Result<(), Singular> {
+        if self.bordered.is_some() {
+            self.load(jac);
+            return self.factor_loaded(shift, jac);
+        }
+        self.factor_dense_shifted(shift, jac)
+    }
+
+    /// Reads what [`Self::factor_loaded`] needs of `jac`: with a bordered structure, its
+    /// entries, so that factoring one Jacobian with several shifts reads them once.
+    pub fn load(&mut self, jac: &DMatrix<f64>) {
+        assert_eq!(jac.shape(), (self.n, self.n), "Lu::load: matrix shape");
+        let n = self.n;
+        if let Some(b) = &mut self.bordered {
+            // −J, the structure's entries read from J's column-major storage.
+            let j = jac.as_slice();
+            b.load(|r, c| -j[r + c * n]);
+        }
+    }
+
+    /// Factors `shift·I − jac` where the last [`Self::load`] read `jac` (a dense
+    /// factorisation reads it again).
+    pub fn factor_loaded(&mut self, shift: T, jac: &DMatrix<f64>) -> Result<(), Singular> {
+        if let Some(b) = &mut self.bordered {
+            self.ok = false;
+            b.factor_loaded(shift)?;
+            (self.ok, self.in_bordered) = (true, true);
+            return Ok(());
+        }
+        self.factor_dense_shifted(shift, jac)
+    }
+
+    fn factor_dense_shifted(&mut self, shift: T, jac: &DMatrix<f64>) -> Result<(), Singular> {
         assert_eq!(
             jac.shape(),
             (self.n, self.n),
             "Lu::factor_shifted: matrix shape"
         );
         let n = self.n;
-        if let Some(b) = &mut self.bordered {
-            // shift·I − J, the structure's entries read from J's column-major storage.
-            self.ok = false;
-            let j = jac.as_slice();
-            b.factor_shifted(shift, |r, c| -j[r + c * n])?;
-            (self.ok, self.in_bordered) = (true, true);
-            return Ok(());
-        }
         let a = self.dense_buffer();
         for i in 0..n {
             for j in 0..n {

@@ -618,13 +618,16 @@ impl Integrator for Radau5 {
                 if !self.jacobian(sys, x, &mut st) {
                     return Err(failure(x, &self.y, IntegrationFailure::NonFiniteState));
                 }
+                // Both factorisations of this Jacobian, at every h it is kept for, read these.
+                self.e1.load(&self.jac);
+                self.e2.load(&self.jac);
                 caljac = true;
             }
             if next != Next::Step {
-                let r = self.e1.factor_shifted(gamma / h, &self.jac);
+                let r = self.e1.factor_loaded(gamma / h, &self.jac);
                 let c = r.and_then(|_| {
                     self.e2
-                        .factor_shifted(Complex::new(alph / h, beta / h), &self.jac)
+                        .factor_loaded(Complex::new(alph / h, beta / h), &self.jac)
                 });
                 if c.is_err() {
                     nsing += 1;
