@@ -536,18 +536,6 @@ proptest::proptest! {
     }
 }
 
-/// The imported gait2392 ankle (Thelen2003 muscles, evaluated one by one).
-fn osim_model() -> &'static Model {
-    static M: std::sync::OnceLock<Model> = std::sync::OnceLock::new();
-    M.get_or_init(|| {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../data/sources/gait2392_thelen2003muscle.osim"
-        );
-        Model::from_osim(std::path::Path::new(path), 0.0).unwrap()
-    })
-}
-
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
     /// An output row from the row-only evaluation is bit for bit the row of a complete one

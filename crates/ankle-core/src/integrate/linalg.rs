@@ -140,11 +140,8 @@ impl<T: LuScalar> Lu<T> {
 
     /// Factors `shift·I − jac`, the iteration matrix of implicit Runge–Kutta methods.
     pub fn factor_shifted(&mut self, shift: T, jac: &DMatrix<f64>) -> Result<(), Singular> {
-        if self.bordered.is_some() {
-            self.load(jac);
-            return self.factor_loaded(shift, jac);
-        }
-        self.factor_dense_shifted(shift, jac)
+        self.load(jac);
+        self.factor_loaded(shift, jac)
     }
 
     /// Reads what [`Self::factor_loaded`] needs of `jac`: with a bordered structure, its

@@ -15,6 +15,18 @@ pub fn left_model() -> &'static Model {
     M.get_or_init(|| Model::default_model().mirrored().unwrap())
 }
 
+/// The imported gait2392 ankle at knee 0° (Thelen2003 muscles, evaluated one by one).
+pub fn osim_model() -> &'static Model {
+    static M: OnceLock<Model> = OnceLock::new();
+    M.get_or_init(|| {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../data/sources/gait2392_thelen2003muscle.osim"
+        );
+        Model::from_osim(std::path::Path::new(path), 0.0).expect("gait2392 imports")
+    })
+}
+
 /// Joint angles inside the model's range of motion (rad).
 pub fn joint_angles() -> impl Strategy<Value = (f64, f64)> {
     let rom = model().range_of_motion;
