@@ -5,7 +5,8 @@
 //! default model; `spread`: TA excitations 0.3 to 0.7 instead of ten times 0.5, since an
 //! adaptive step count moves by ~10 % with any small change of the problem; `criterion`: the
 //! criterion bench's `one_second/tib_ant_0.5/implicit/atol1e-5`, i.e. from the equilibrium at
-//! neutral with TA already excited, reported every 0.01 s).
+//! neutral with TA already excited, reported every 0.01 s). `REPS=N` runs N instead of ten (for
+//! `perf record` / `perf stat`, whose samples want a longer run).
 mod common;
 
 use ankle_core::inputs::Inputs;
@@ -18,9 +19,13 @@ fn main() {
     let criterion = std::env::args().any(|a| a == "criterion");
     let (m, rest) = benchmark_model(std::env::args().any(|a| a == "osim"));
     let mut stats = Stats::default();
-    for k in 0..10 {
+    let reps: usize = std::env::var("REPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(10);
+    for k in 0..reps {
         let ta = if spread {
-            0.3 + 0.4 * k as f64 / 9.0
+            0.3 + 0.4 * (k % 10) as f64 / 9.0
         } else {
             0.5
         };
