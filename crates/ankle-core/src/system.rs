@@ -161,6 +161,9 @@ pub struct AnkleSystem<'a> {
     simd: Simd,
     /// The joints follow a prescribed motion ([`Self::with_prescribed_joints`]).
     prescribed_joints: bool,
+    /// The inputs have one sample time, so the same values at every t: `eval` holds them from
+    /// the start and no evaluation samples them again.
+    constant_inputs: bool,
 }
 
 impl<'a> AnkleSystem<'a> {
@@ -170,7 +173,7 @@ impl<'a> AnkleSystem<'a> {
             .iter()
             .map(|m| PreparedMuscle::new(&m.law, &m.params, &model.curves))
             .collect();
-        Self {
+        let mut sys = Self {
             model,
             inputs,
             layout: StateLayout::of(model),
@@ -201,7 +204,22 @@ impl<'a> AnkleSystem<'a> {
             joints: JointStages::new(model),
             simd: Simd::detect(),
             prescribed_joints: false,
+            constant_inputs: false,
+        };
+        if inputs.times.len() == 1 {
+            sys.sample_inputs(0.0);
+            sys.constant_inputs = true;
         }
+        sys
+    }
+
+    /// The excitations and the external moment (anatomical signs applied) at `t` into `eval`.
+    fn sample_inputs(&mut self, t: f64) {
+        let e = &mut self.eval;
+        let mut moment = [0.0; 3];
+        self.inputs.sample(t, &mut e.excitation, &mut moment);
+        let s = self.model.anatomical_sign;
+        e.external_moment = Vector3::new(moment[0] * s.x, moment[1] * s.y, moment[2] * s.z);
     }
 
     /// Evaluate every quantity at (t, x); with `dx`, also the state derivative.
@@ -305,32 +323,44 @@ impl<'a> AnkleSystem<'a> {
     fn compute(&mut self, t: f64, x: &[f64], complete: bool) {
         self.eval.pose = pose(self.model, x[0], x[1]);
         if self.prescribed_joints && !complete {
-            self.compute_given(t, x, complete, None);
+            self.compute_given(t, x, complete, None, None);
         } else {
             let d = ankle_dynamics(self.model, &self.eval.pose, [x[2], x[3]]);
-            self.compute_given(t, x, complete, Some(&d));
+            self.compute_given(t, x, complete, None, Some(&d));
         }
     }
 
-    /// [`Self::compute`] with the joint-only steps taken: the pose in `eval.pose`, the chain
-    /// dynamics `d` (`None`: joints driven from outside, q̈ set to zero and the external and
-    /// dynamic torques left as they were).
-    fn compute_given(&mut self, t: f64, x: &[f64], complete: bool, d: Option<&ChainDynamics<2>>) {
+    /// [`Self::compute`] with the joint-only steps taken: the pose in `eval.pose`, or with
+    /// `stage = Some(k)` Radau's stage k's in `joints` (then `eval.pose` is left as it was); the
+    /// chain dynamics `d` (`None`: joints driven from outside, q̈ set to zero and the external
+    /// and dynamic torques left as they were).
+    fn compute_given(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        complete: bool,
+        stage: Option<usize>,
+        d: Option<&ChainDynamics<2>>,
+    ) {
         let model = self.model;
         let lay = self.layout;
+        if !self.constant_inputs {
+            self.sample_inputs(t);
+        }
+        let pose = match stage {
+            Some(k) => &self.joints.poses[k],
+            None => &self.eval.pose,
+        };
+        self.paths
+            .evaluate_with(pose, &model.reference_point, &mut self.eval.paths, complete);
+        let foot_jacobian = d.map(|_| pose.foot_jacobian());
         let e = &mut self.eval;
-        let mut moment = [0.0; 3];
-        self.inputs.sample(t, &mut e.excitation, &mut moment);
-        let s = model.anatomical_sign;
-        e.external_moment = Vector3::new(moment[0] * s.x, moment[1] * s.y, moment[2] * s.z);
 
         let (qda, qds) = (x[2], x[3]);
         let qdot = [qda, qds];
         let mut tau = [0.0; 2];
         let mut mom = Vector3::zeros();
 
-        self.paths
-            .evaluate_with(&e.pose, &model.reference_point, &mut e.paths, complete);
         let (lig_paths, mus_paths) = e.paths.split_at(lay.n_ligaments);
         let l0 = lay.ligament(0);
         for ((((lig, pk), &x1), force), rate) in self
@@ -374,11 +404,10 @@ impl<'a> AnkleSystem<'a> {
         e.element_torque = tau;
         e.element_moment = mom;
 
-        let Some(d) = d else {
+        let (Some(d), Some(jac)) = (d, foot_jacobian) else {
             e.qddot = [0.0; 2];
             return;
         };
-        let jac = e.pose.foot_jacobian();
         let te = jac.transpose() * e.external_moment;
         e.external_torque = [te[0], te[1]];
         e.gravity_torque = [d.gravity_torque[0], d.gravity_torque[1]];
@@ -485,9 +514,14 @@ impl OdeSystem for AnkleSystem<'_> {
         });
         self.joints.evaluate_on(self.simd, self.model, &q);
         for (k, dy) in dy.into_iter().enumerate() {
-            self.eval.pose = self.joints.poses[k];
             let d = self.joints.dynamics[k];
-            self.compute_given(t[k], y[k], false, Some(&d));
+            if k == 2 {
+                // The last stage's evaluation stays cached whole (the next Jacobian reuses it).
+                self.eval.pose = self.joints.poses[k];
+                self.compute_given(t[k], y[k], false, None, Some(&d));
+            } else {
+                self.compute_given(t[k], y[k], false, Some(k), Some(&d));
+            }
             self.write_derivative(y[k], dy);
         }
         self.last_t = t[2];

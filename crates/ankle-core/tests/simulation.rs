@@ -493,17 +493,28 @@ fn equilibrium_start_is_smooth_for_the_implicit_solver() {
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
     /// Radau's side-by-side stage evaluation is bit for bit three single evaluations, and
-    /// leaves the last stage cached as a single evaluation would.
+    /// leaves the last stage cached as a single evaluation would; with constant inputs (sampled
+    /// once) and with a table whose stages fall on a ramp and past its end.
     #[test]
     fn stage_evaluations_are_three_single_ones(
         (qa, qs) in joint_angles(),
         (wa, ws) in joint_rates(),
         spread in -0.05f64..0.05,
         fiber in 0.97f64..1.03,
+        varying in proptest::bool::ANY,
     ) {
         use ankle_core::integrate::OdeSystem;
         let m = model();
-        let inputs = Inputs::constant(&ta_excitation(m, 0.4), [0.5, -1.0, 0.2]);
+        let inputs = if varying {
+            Inputs {
+                times: vec![0.0, 0.025],
+                n_muscles: m.n_muscles(),
+                excitation: [ta_excitation(m, 0.1), ta_excitation(m, 0.7)].concat(),
+                moment: vec![0.0, 0.0, 0.0, 2.0, -1.5, 0.4],
+            }
+        } else {
+            Inputs::constant(&ta_excitation(m, 0.4), [0.5, -1.0, 0.2])
+        };
         let lay = StateLayout::of(m);
         let base = rest_state(m, &inputs, 0.0, [qa, qs]).unwrap();
         let states: Vec<Vec<f64>> = (0..3)
@@ -532,6 +543,13 @@ proptest::proptest! {
             fresh.rhs(t[k.min(2)], &states[k.min(2)], &mut want);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             proptest::prop_assert_eq!(bits(got), bits(&want), "stage {}", k);
+            // Inputs sampled at the stage's time, held: the same inputs as the table's there.
+            let (mut u, mut moment) = (vec![0.0; m.n_muscles()], [0.0; 3]);
+            inputs.sample(t[k.min(2)], &mut u, &mut moment);
+            let held = Inputs::constant(&u, moment);
+            let mut want_held = vec![0.0; n];
+            AnkleSystem::new(m, &held).rhs(t[k.min(2)], &states[k.min(2)], &mut want_held);
+            proptest::prop_assert_eq!(bits(got), bits(&want_held), "stage {} (held inputs)", k);
         }
     }
 }
