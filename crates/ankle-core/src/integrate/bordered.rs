@@ -80,6 +80,12 @@ pub struct BorderedLu<T> {
     /// The rows of `W = E⁻¹ B[blocks, border]` that are not all zero, with their unknown (the
     /// ankle's activation rows are zero): what the back-substitution reads.
     w_rows: Vec<(usize, [T; MAX_BORDER])>,
+    /// Where the unknowns lie in runs ([`Runs`]): the block solves go over slices.
+    runs: Option<Runs>,
+    /// When the W rows' unknowns are one run from `w_start` (set by each factorisation): W by
+    /// border column, so the back-substitution goes over slices.
+    w_start: Option<usize>,
+    w_columns: [Vec<T>; MAX_BORDER],
     /// The columns of `B[border, blocks]` that are not all zero, with their unknown (the
     /// ankle's activation columns are zero).
     coupling: Vec<(usize, [f64; MAX_BORDER])>,
@@ -95,6 +101,38 @@ pub struct BorderedLu<T> {
 
 /// One unknown's entries in the border rows or columns (the first `NB` used).
 type BorderLine = [f64; MAX_BORDER];
+
+/// The 1×1 blocks are the unknowns `singles..singles + n_singles` in order, and the 2×2 blocks
+/// `[first + k, second + k]` (the ankle's layout: ligaments, then fibre and activation pairs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Runs {
+    singles: usize,
+    first: usize,
+    second: usize,
+}
+
+impl Runs {
+    fn of(singles: &[usize], pairs: &[[usize; 2]]) -> Option<Self> {
+        let run = |v: &mut dyn Iterator<Item = usize>| -> Option<usize> {
+            let start = v.next();
+            let mut next = start;
+            for i in v {
+                next = next.map(|k| k + 1);
+                if Some(i) != next {
+                    return None;
+                }
+            }
+            Some(start.unwrap_or(0))
+        };
+        let r = Self {
+            singles: run(&mut singles.iter().copied())?,
+            first: run(&mut pairs.iter().map(|p| p[0]))?,
+            second: run(&mut pairs.iter().map(|p| p[1]))?,
+        };
+        // The pair solve splits the vector between the two runs.
+        (pairs.is_empty() || r.first + pairs.len() <= r.second).then_some(r)
+    }
+}
 
 /// B's entries that a factorisation reads, in the order it reads them.
 #[derive(Debug, Clone)]
@@ -125,6 +163,7 @@ impl<T: LuScalar> BorderedLu<T> {
             .collect();
         let rows = n - structure.border.len();
         let (n_singles, n_pairs) = (singles.len(), pairs.len());
+        let runs = Runs::of(&singles, &pairs);
         Self {
             n,
             single_inv: vec![zero; singles.len()],
@@ -132,6 +171,9 @@ impl<T: LuScalar> BorderedLu<T> {
             singles,
             pairs,
             w_rows: Vec::with_capacity(rows),
+            runs,
+            w_start: None,
+            w_columns: std::array::from_fn(|_| Vec::with_capacity(rows)),
             coupling: Vec::with_capacity(rows),
             entries: Entries {
                 border: [[0.0; MAX_BORDER]; MAX_BORDER],
@@ -240,6 +282,7 @@ impl<T: LuScalar> BorderedLu<T> {
             eliminate(&mut self.w_rows, &mut self.coupling, &mut s, i, &wi, &ci);
             eliminate(&mut self.w_rows, &mut self.coupling, &mut s, j, &wj, &cj);
         }
+        self.gather_w_columns::<NB>();
         // LU of S with partial pivoting (rows swapped in place, pivots kept in order).
         for k in 0..NB {
             let mut piv = k;
@@ -269,6 +312,31 @@ impl<T: LuScalar> BorderedLu<T> {
         Ok(())
     }
 
+    /// The same factors with every solve by index (for tests that compare the two paths).
+    #[cfg(test)]
+    fn by_index(mut self) -> Self {
+        self.runs = None;
+        self
+    }
+
+    /// W by border column when its rows' unknowns are one run (else `w_start` is `None`).
+    fn gather_w_columns<const NB: usize>(&mut self) {
+        let start = self.w_rows.first().map_or(0, |r| r.0);
+        let run = self.runs.is_some()
+            && self
+                .w_rows
+                .iter()
+                .enumerate()
+                .all(|(k, r)| r.0 == start + k);
+        self.w_start = run.then_some(start);
+        if run {
+            for (q, col) in self.w_columns.iter_mut().enumerate().take(NB) {
+                col.clear();
+                col.extend(self.w_rows.iter().map(|r| r.1[q]));
+            }
+        }
+    }
+
     /// Solve A x = b in place.
     #[inline(always)]
     pub fn solve_in_place(&self, b: &mut [T]) {
@@ -279,14 +347,33 @@ impl<T: LuScalar> BorderedLu<T> {
     #[allow(clippy::needless_range_loop)]
     #[inline(always)]
     fn solve_nb<const NB: usize>(&self, b: &mut [T]) {
-        // y = E⁻¹ b on the blocks.
-        for (&i, &inv) in self.singles.iter().zip(&self.single_inv) {
-            b[i] = inv * b[i];
-        }
-        for (&[i, j], m) in self.pairs.iter().zip(&self.pair_inv) {
-            let (x, y) = (b[i], b[j]);
-            b[i] = m[0] * x + m[1] * y;
-            b[j] = m[2] * x + m[3] * y;
+        // y = E⁻¹ b on the blocks: over slices where the blocks lie in runs (the same
+        // operations, in a loop the compiler vectorises), else by index.
+        if let Some(runs) = self.runs {
+            let ns = self.single_inv.len();
+            for (v, &inv) in b[runs.singles..runs.singles + ns]
+                .iter_mut()
+                .zip(&self.single_inv)
+            {
+                *v = inv * *v;
+            }
+            let np = self.pair_inv.len();
+            let (head, tail) = b.split_at_mut(runs.second);
+            let (first, second) = (&mut head[runs.first..runs.first + np], &mut tail[..np]);
+            for ((xi, xj), m) in first.iter_mut().zip(second.iter_mut()).zip(&self.pair_inv) {
+                let (x, y) = (*xi, *xj);
+                *xi = m[0] * x + m[1] * y;
+                *xj = m[2] * x + m[3] * y;
+            }
+        } else {
+            for (&i, &inv) in self.singles.iter().zip(&self.single_inv) {
+                b[i] = inv * b[i];
+            }
+            for (&[i, j], m) in self.pairs.iter().zip(&self.pair_inv) {
+                let (x, y) = (b[i], b[j]);
+                b[i] = m[0] * x + m[1] * y;
+                b[j] = m[2] * x + m[3] * y;
+            }
         }
         // Border: S x_B = b_B − B[B, blocks] y.
         let border = &self.structure.border[..NB];
@@ -315,13 +402,22 @@ impl<T: LuScalar> BorderedLu<T> {
         for p in 0..NB {
             b[border[p]] = r[p];
         }
-        // Back-substitute the blocks: x = y − W x_B.
-        for (i, w) in &self.w_rows {
-            let mut v = b[*i];
-            for q in 0..NB {
-                v = v - w[q] * r[q];
+        // Back-substitute the blocks: x = y − W x_B, each row's terms in border order.
+        if let Some(start) = self.w_start {
+            let rows = &mut b[start..start + self.w_rows.len()];
+            for (col, &rq) in self.w_columns.iter().zip(&r) {
+                for (v, &w) in rows.iter_mut().zip(col) {
+                    *v = *v - w * rq;
+                }
             }
-            b[*i] = v;
+        } else {
+            for (i, w) in &self.w_rows {
+                let mut v = b[*i];
+                for q in 0..NB {
+                    v = v - w[q] * r[q];
+                }
+                b[*i] = v;
+            }
         }
     }
 }
@@ -467,6 +563,117 @@ mod tests {
             dense.solve_in_place(&mut x2);
             for i in 0..n {
                 assert!((x1[i] - x2[i]).abs() < 1e-12, "{x1:?} vs {x2:?}");
+            }
+        }
+    }
+
+    /// The ankle's layout (border, then the 1×1 blocks, then pairs [first + k, second + k]):
+    /// the solves over slices give the by-index solves' values bit for bit, real and complex,
+    /// also when a zero W row breaks the rows' run, and match a dense LU.
+    #[test]
+    fn runs_solve_as_the_index_path() {
+        let (nb, ns, np) = (4, 3, 3);
+        let n = nb + ns + 2 * np;
+        let first = nb + ns;
+        let s = Structure {
+            border: (0..nb).collect(),
+            blocks: (nb..first)
+                .map(|i| [i, i])
+                .chain((0..np).map(|k| [first + k, first + np + k]))
+                .collect(),
+        };
+        assert!(s.is_valid(n));
+        let runs = Runs::of(
+            &(nb..first).collect::<Vec<_>>(),
+            &(0..np)
+                .map(|k| [first + k, first + np + k])
+                .collect::<Vec<_>>(),
+        );
+        assert_eq!(
+            runs,
+            Some(Runs {
+                singles: nb,
+                first,
+                second: first + np
+            })
+        );
+        for seed in 1..20u64 {
+            let mut x = seed;
+            let mut rnd = || {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((x >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+            };
+            let mut m = DMatrix::zeros(n, n);
+            let block_of = |i: usize| s.blocks.iter().position(|b| b.contains(&i));
+            for i in 0..n {
+                for j in 0..n {
+                    let border = i < nb || j < nb;
+                    if border || (block_of(i).is_some() && block_of(i) == block_of(j)) {
+                        m[(i, j)] = rnd();
+                    }
+                }
+                m[(i, i)] += 3.0;
+            }
+            // Activation-like second rows: themselves only (zero W rows after the run).
+            for k in 0..np {
+                let i = first + np + k;
+                for j in 0..n {
+                    if j != i {
+                        m[(i, j)] = 0.0;
+                    }
+                }
+            }
+            if seed % 3 == 0 {
+                // A 1×1 block without border entries: a zero W row inside the run.
+                for j in 0..nb {
+                    m[(nb + 1, j)] = 0.0;
+                }
+            }
+            let flat: Vec<f64> = (0..n * n).map(|k| m[(k / n, k % n)]).collect();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let mut fast = BorderedLu::new(n, s.clone());
+            let mut slow = BorderedLu::new(n, s.clone()).by_index();
+            fast.factor_shifted(0.7, |i, j| flat[i * n + j]).unwrap();
+            slow.factor_shifted(0.7, |i, j| flat[i * n + j]).unwrap();
+            assert_eq!(fast.w_start.is_some(), seed % 3 != 0);
+            let b: Vec<f64> = (0..n).map(|i| (i as f64 - 5.0) * 0.3).collect();
+            let (mut x1, mut x2, mut x3) = (b.clone(), b.clone(), b.clone());
+            fast.solve_in_place(&mut x1);
+            slow.solve_in_place(&mut x2);
+            assert_eq!(bits(&x1), bits(&x2));
+            let mut shifted = m.clone();
+            for i in 0..n {
+                shifted[(i, i)] += 0.7;
+            }
+            let mut dense = RealLu::new(n);
+            dense.factor(&shifted).unwrap();
+            dense.solve_in_place(&mut x3);
+            for i in 0..n {
+                assert!((x1[i] - x3[i]).abs() < 1e-12, "{x1:?} vs {x3:?}");
+            }
+            let shift = Complex::new(1.5, -0.7);
+            let mut cfast = BorderedLu::new(n, s.clone());
+            let mut cslow = BorderedLu::new(n, s.clone()).by_index();
+            cfast.factor_shifted(shift, |i, j| flat[i * n + j]).unwrap();
+            cslow.factor_shifted(shift, |i, j| flat[i * n + j]).unwrap();
+            let cb: Vec<Complex<f64>> = b.iter().map(|v| Complex::new(*v, 1.0 - v)).collect();
+            let (mut c1, mut c2) = (cb.clone(), cb.clone());
+            cfast.solve_in_place(&mut c1);
+            cslow.solve_in_place(&mut c2);
+            let cbits = |v: &[Complex<f64>]| {
+                v.iter()
+                    .map(|c| (c.re.to_bits(), c.im.to_bits()))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(cbits(&c1), cbits(&c2));
+            for i in 0..n {
+                let mut r = shift * c1[i];
+                for j in 0..n {
+                    r += c1[j] * m[(i, j)];
+                }
+                assert!((r - cb[i]).norm() < 1e-12);
             }
         }
     }
