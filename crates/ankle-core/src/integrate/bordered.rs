@@ -206,18 +206,45 @@ impl<T: LuScalar> BorderedLu<T> {
     /// Keeps B's entries of the structure (`entry(i, j)` is B's entry (i, j)) for
     /// [`Self::factor_loaded`]. Allocates nothing.
     pub fn load(&mut self, entry: impl Fn(usize, usize) -> f64) {
-        let border = &self.structure.border;
+        with_border!(self.structure.border.len(), self.load_nb(entry))
+    }
+
+    /// Copies the entries another factorisation of the same structure loaded (Radau's real
+    /// and complex LUs factor one Jacobian: it is read once).
+    pub fn load_from<U>(&mut self, other: &BorderedLu<U>) {
+        assert_eq!(
+            self.structure, other.structure,
+            "BorderedLu::load_from: structure"
+        );
+        let (e, o) = (&mut self.entries, &other.entries);
+        e.border = o.border;
+        e.single.copy_from_slice(&o.single);
+        e.pair.copy_from_slice(&o.pair);
+    }
+
+    #[inline(always)]
+    fn load_nb<const NB: usize>(&mut self, entry: impl Fn(usize, usize) -> f64) {
+        let border: [usize; NB] = std::array::from_fn(|p| self.structure.border[p]);
         let e = &mut self.entries;
         for (p, &row) in border.iter().enumerate() {
             for (q, &col) in border.iter().enumerate() {
                 e.border[p][q] = entry(row, col);
             }
         }
+        // The unused tail of each line stays zero.
         let row = |i: usize| -> [f64; MAX_BORDER] {
-            std::array::from_fn(|c| border.get(c).map_or(0.0, |&b| entry(i, b)))
+            let mut line = [0.0; MAX_BORDER];
+            for (v, &b) in line.iter_mut().zip(&border) {
+                *v = entry(i, b);
+            }
+            line
         };
         let col = |i: usize| -> [f64; MAX_BORDER] {
-            std::array::from_fn(|p| border.get(p).map_or(0.0, |&b| entry(b, i)))
+            let mut line = [0.0; MAX_BORDER];
+            for (v, &b) in line.iter_mut().zip(&border) {
+                *v = entry(b, i);
+            }
+            line
         };
         for (slot, &i) in e.single.iter_mut().zip(&self.singles) {
             *slot = (entry(i, i), row(i), col(i));
@@ -668,6 +695,13 @@ mod tests {
                     .collect::<Vec<_>>()
             };
             assert_eq!(cbits(&c1), cbits(&c2));
+            // Entries copied from the real factorisation's load give the same factors.
+            let mut copied = BorderedLu::new(n, s.clone());
+            copied.load_from(&fast);
+            copied.factor_loaded(shift).unwrap();
+            let mut c3 = cb.clone();
+            copied.solve_in_place(&mut c3);
+            assert_eq!(cbits(&c1), cbits(&c3));
             for i in 0..n {
                 let mut r = shift * c1[i];
                 for j in 0..n {

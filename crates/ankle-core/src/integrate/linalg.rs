@@ -156,6 +156,14 @@ impl<T: LuScalar> Lu<T> {
         }
     }
 
+    /// [`Self::load`] of the matrix `other` last loaded, copied from it (the same structure).
+    pub fn load_from<U: LuScalar>(&mut self, other: &Lu<U>, jac: &DMatrix<f64>) {
+        match (&mut self.bordered, &other.bordered) {
+            (Some(b), Some(o)) if b.structure() == o.structure() => b.load_from(o),
+            _ => self.load(jac),
+        }
+    }
+
     /// Factors `shift·I − jac` where the last [`Self::load`] read `jac` (a dense
     /// factorisation reads it again).
     pub fn factor_loaded(&mut self, shift: T, jac: &DMatrix<f64>) -> Result<(), Singular> {

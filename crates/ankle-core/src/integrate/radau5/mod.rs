@@ -338,7 +338,7 @@ impl Integrator for Radau5 {
                 }
                 // Both factorisations of this Jacobian, at every h it is kept for, read these.
                 self.e1.load(&self.jac);
-                self.e2.load(&self.jac);
+                self.e2.load_from(&self.e1, &self.jac);
                 caljac = true;
             }
             if next != Next::Step {
