@@ -7,9 +7,9 @@
 use nalgebra::{Matrix2, Vector2, Vector3};
 
 use crate::dynamics::{ankle_dynamics, ChainDynamics};
-use crate::force::muscle::MuscleState;
+use crate::force::muscle::{activation_rate_with, MuscleParams, MuscleState};
 use crate::force::{
-    muscle_activation_rate, muscle_activation_rate_da, MuscleGroups, PreparedLigament,
+    muscle_activation_rate, muscle_activation_rate_da, MuscleGroups, MuscleLaw, PreparedLigament,
     PreparedMuscle,
 };
 use crate::inputs::Inputs;
@@ -164,6 +164,9 @@ pub struct AnkleSystem<'a> {
     /// The inputs have one sample time, so the same values at every t: `eval` holds them from
     /// the start and no evaluation samples them again.
     constant_inputs: bool,
+    /// Every muscle's activation and deactivation time constants, when all follow the paper's
+    /// activation dynamics (the state derivative's activation loop then has no per-muscle law).
+    activation_times: Option<[Vec<f64>; 2]>,
 }
 
 impl<'a> AnkleSystem<'a> {
@@ -205,6 +208,19 @@ impl<'a> AnkleSystem<'a> {
             simd: Simd::detect(),
             prescribed_joints: false,
             constant_inputs: false,
+            activation_times: model
+                .muscles
+                .iter()
+                .all(|m| matches!(m.law, MuscleLaw::Paper))
+                .then(|| {
+                    let times = |f: fn(&MuscleParams) -> f64| {
+                        model.muscles.iter().map(|m| f(&m.params)).collect()
+                    };
+                    [
+                        times(|p| p.activation_time_constant),
+                        times(|p| p.deactivation_time_constant),
+                    ]
+                }),
         };
         if inputs.times.len() == 1 {
             sys.sample_inputs(0.0);
@@ -459,13 +475,26 @@ impl<'a> AnkleSystem<'a> {
             *d = st.fiber_velocity;
         }
         let a0 = lay.activation(0);
-        for (((d, mus), &u), &a) in activations
-            .iter_mut()
-            .zip(&model.muscles)
-            .zip(&e.excitation)
-            .zip(&x[a0..a0 + nm])
-        {
-            *d = muscle_activation_rate(&mus.law, &mus.params, u, a);
+        let a = &x[a0..a0 + nm];
+        if let Some([tau_act, tau_deact]) = &self.activation_times {
+            for ((((d, &u), &a), &ta), &td) in activations
+                .iter_mut()
+                .zip(&e.excitation)
+                .zip(a)
+                .zip(tau_act)
+                .zip(tau_deact)
+            {
+                *d = activation_rate_with(ta, td, u, a);
+            }
+        } else {
+            for (((d, mus), &u), &a) in activations
+                .iter_mut()
+                .zip(&model.muscles)
+                .zip(&e.excitation)
+                .zip(a)
+            {
+                *d = muscle_activation_rate(&mus.law, &mus.params, u, a);
+            }
         }
     }
 }

@@ -122,12 +122,19 @@ impl MuscleParams {
 
 /// Activation dynamics ȧ = (u − a)/τ, τ = τ_act when u > a else τ_deact; u clamped to [0, 1].
 pub fn activation_rate(p: &MuscleParams, excitation: f64, activation: f64) -> f64 {
+    activation_rate_with(
+        p.activation_time_constant,
+        p.deactivation_time_constant,
+        excitation,
+        activation,
+    )
+}
+
+/// [`activation_rate`] from the two time constants (branch-free: a loop of it vectorises).
+#[inline(always)]
+pub fn activation_rate_with(tau_act: f64, tau_deact: f64, excitation: f64, activation: f64) -> f64 {
     let u = excitation.clamp(0.0, 1.0);
-    let tau = if u > activation {
-        p.activation_time_constant
-    } else {
-        p.deactivation_time_constant
-    };
+    let tau = if u > activation { tau_act } else { tau_deact };
     (u - activation) / tau
 }
 
