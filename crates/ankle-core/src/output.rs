@@ -42,17 +42,12 @@ pub fn columns(model: &Model, mode: Mode) -> Vec<String> {
             c.push(s.to_string());
         }
     }
-    for l in &model.ligaments {
-        c.push(format!("{}.force", l.name));
-    }
-    for m in &model.muscles {
-        c.push(format!("{}.tendon_force", m.name));
-    }
-    for m in &model.muscles {
-        c.push(format!("{}.fiber_length", m.name));
-    }
-    for m in &model.muscles {
-        c.push(format!("{}.activation", m.name));
+    // One exact allocation per name (no formatting machinery: a simulation builds these).
+    c.reserve_exact(column_count(model, mode) - c.len());
+    let named = |name: &str, field: &str| [name, field].concat();
+    c.extend(model.ligaments.iter().map(|l| named(&l.name, ".force")));
+    for field in [".tendon_force", ".fiber_length", ".activation"] {
+        c.extend(model.muscles.iter().map(|m| named(&m.name, field)));
     }
     c
 }
