@@ -98,7 +98,7 @@ class BatchResult:
         self.errors: Dict[int, str] = {int(k): str(v) for k, v in errors.items()}
         self.stats: Dict[str, NDArray[np.int64]] = dict(stats)
         self.final_state = final_state
-        self._index = {c: i for i, c in enumerate(self.columns)}
+        self._index = dict(zip(self.columns, range(len(self.columns))))
 
     @property
     def ok(self) -> NDArray[np.bool_]:

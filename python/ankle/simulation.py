@@ -56,7 +56,7 @@ class SimulationResult:
         self.data = data
         self.stats = stats
         self.final_state = final_state
-        self._index = {c: i for i, c in enumerate(self.columns)}
+        self._index = dict(zip(self.columns, range(len(self.columns))))
 
     def __getitem__(self, name: str) -> NDArray[np.float64]:
         try:
@@ -100,7 +100,7 @@ def _vec(x: Optional[Sequence[float]], name: str, n: Optional[int] = None) -> Op
     if a.ndim != 1 or (n is not None and a.shape[0] != n):
         want = f"({n},)" if n is not None else "one-dimensional"
         raise InputError(f"input `{name}`: has shape {a.shape}, expected {want}")
-    return [float(v) for v in a]
+    return a.tolist()  # Python floats, at C speed
 
 
 def simulate(
