@@ -36,6 +36,11 @@ impl Inputs {
         }
     }
 
+    /// One sample time: the same inputs at every t.
+    pub fn is_constant(&self) -> bool {
+        self.times.len() == 1
+    }
+
     /// Check shapes, finiteness and ranges; errors name the field and index.
     pub fn validate(&self, n_muscles: usize) -> Result<()> {
         if self.n_muscles != n_muscles {

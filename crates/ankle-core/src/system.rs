@@ -161,9 +161,6 @@ pub struct AnkleSystem<'a> {
     simd: Simd,
     /// The joints follow a prescribed motion ([`Self::with_prescribed_joints`]).
     prescribed_joints: bool,
-    /// The inputs have one sample time, so the same values at every t: `eval` holds them from
-    /// the start and no evaluation samples them again.
-    constant_inputs: bool,
     /// Every muscle's activation and deactivation time constants, when all follow the paper's
     /// activation dynamics (the state derivative's activation loop then has no per-muscle law).
     activation_times: Option<[Vec<f64>; 2]>,
@@ -207,7 +204,6 @@ impl<'a> AnkleSystem<'a> {
             joints: JointStages::new(model),
             simd: Simd::detect(),
             prescribed_joints: false,
-            constant_inputs: false,
             activation_times: model
                 .muscles
                 .iter()
@@ -222,9 +218,9 @@ impl<'a> AnkleSystem<'a> {
                     ]
                 }),
         };
-        if inputs.times.len() == 1 {
+        if inputs.is_constant() {
+            // The same inputs at every t: `eval` holds them, and no evaluation samples again.
             sys.sample_inputs(0.0);
-            sys.constant_inputs = true;
         }
         sys
     }
@@ -360,7 +356,7 @@ impl<'a> AnkleSystem<'a> {
     ) {
         let model = self.model;
         let lay = self.layout;
-        if !self.constant_inputs {
+        if !self.inputs.is_constant() {
             self.sample_inputs(t);
         }
         let pose = match stage {

@@ -113,25 +113,25 @@ struct Runs {
 
 impl Runs {
     fn of(singles: &[usize], pairs: &[[usize; 2]]) -> Option<Self> {
-        let run = |v: &mut dyn Iterator<Item = usize>| -> Option<usize> {
-            let start = v.next();
-            let mut next = start;
-            for i in v {
-                next = next.map(|k| k + 1);
-                if Some(i) != next {
-                    return None;
-                }
-            }
-            Some(start.unwrap_or(0))
-        };
         let r = Self {
-            singles: run(&mut singles.iter().copied())?,
-            first: run(&mut pairs.iter().map(|p| p[0]))?,
-            second: run(&mut pairs.iter().map(|p| p[1]))?,
+            singles: run_start(singles.iter().copied())?,
+            first: run_start(pairs.iter().map(|p| p[0]))?,
+            second: run_start(pairs.iter().map(|p| p[1]))?,
         };
         // The pair solve splits the vector between the two runs.
         (pairs.is_empty() || r.first + pairs.len() <= r.second).then_some(r)
     }
+}
+
+/// The first of consecutive unknowns (0 for none), or `None` if they are not consecutive.
+fn run_start(mut unknowns: impl Iterator<Item = usize>) -> Option<usize> {
+    let Some(start) = unknowns.next() else {
+        return Some(0);
+    };
+    (start + 1..)
+        .zip(unknowns)
+        .all(|(want, i)| i == want)
+        .then_some(start)
 }
 
 /// B's entries that a factorisation reads, in the order it reads them.
@@ -231,21 +231,17 @@ impl<T: LuScalar> BorderedLu<T> {
                 e.border[p][q] = entry(row, col);
             }
         }
-        // The unused tail of each line stays zero.
-        let row = |i: usize| -> [f64; MAX_BORDER] {
+        // One unknown's entries in the border columns (row) or rows (col); the unused tail of
+        // each line stays zero.
+        let line = |at: &dyn Fn(usize) -> f64| -> BorderLine {
             let mut line = [0.0; MAX_BORDER];
             for (v, &b) in line.iter_mut().zip(&border) {
-                *v = entry(i, b);
+                *v = at(b);
             }
             line
         };
-        let col = |i: usize| -> [f64; MAX_BORDER] {
-            let mut line = [0.0; MAX_BORDER];
-            for (v, &b) in line.iter_mut().zip(&border) {
-                *v = entry(b, i);
-            }
-            line
-        };
+        let row = |i: usize| line(&|b| entry(i, b));
+        let col = |i: usize| line(&|b| entry(b, i));
         for (slot, &i) in e.single.iter_mut().zip(&self.singles) {
             *slot = (entry(i, i), row(i), col(i));
         }
@@ -348,15 +344,10 @@ impl<T: LuScalar> BorderedLu<T> {
 
     /// W by border column when its rows' unknowns are one run (else `w_start` is `None`).
     fn gather_w_columns<const NB: usize>(&mut self) {
-        let start = self.w_rows.first().map_or(0, |r| r.0);
-        let run = self.runs.is_some()
-            && self
-                .w_rows
-                .iter()
-                .enumerate()
-                .all(|(k, r)| r.0 == start + k);
-        self.w_start = run.then_some(start);
-        if run {
+        self.w_start = self
+            .runs
+            .and_then(|_| run_start(self.w_rows.iter().map(|r| r.0)));
+        if self.w_start.is_some() {
             for (q, col) in self.w_columns.iter_mut().enumerate().take(NB) {
                 col.clear();
                 col.extend(self.w_rows.iter().map(|r| r.1[q]));
@@ -483,6 +474,17 @@ mod tests {
     use crate::integrate::linalg::RealLu;
     use nalgebra::{Complex, DMatrix};
 
+    /// Uniform values in [−0.5, 0.5) from a linear congruential generator seeded by `seed`.
+    fn uniform(seed: u64) -> impl FnMut() -> f64 {
+        let mut x = seed;
+        move || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((x >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        }
+    }
+
     /// A random bordered matrix: border {0, 3}, blocks [1,5], [2,2], [4,6].
     fn sample(seed: u64) -> (DMatrix<f64>, Structure) {
         let n = 7;
@@ -490,13 +492,7 @@ mod tests {
             border: vec![0, 3],
             blocks: vec![[1, 5], [2, 2], [4, 6]],
         };
-        let mut x = seed;
-        let mut rnd = || {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((x >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rnd = uniform(seed);
         let mut m = DMatrix::zeros(n, n);
         let in_block = |i: usize, j: usize| {
             s.blocks
@@ -625,13 +621,7 @@ mod tests {
             })
         );
         for seed in 1..20u64 {
-            let mut x = seed;
-            let mut rnd = || {
-                x = x
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                ((x >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-            };
+            let mut rnd = uniform(seed);
             let mut m = DMatrix::zeros(n, n);
             let block_of = |i: usize| s.blocks.iter().position(|b| b.contains(&i));
             for i in 0..n {
