@@ -438,8 +438,9 @@ impl OdeSystem for PrescribedSystem<'_> {
     fn jacobian(&mut self, t: f64, y: &[f64], _f: &[f64], jac: &mut DMatrix<f64>) -> bool {
         self.set_joints(t);
         self.full[4..].copy_from_slice(y);
+        // `full_jac` only ever receives these writes, so it stays zero outside them.
         self.inner
-            .structured_jacobian(t, &self.full, None, &mut self.full_jac);
+            .write_structured_jacobian(t, &self.full, None, &mut self.full_jac);
         jac.copy_from(&self.full_jac.view((4, 4), (y.len(), y.len())));
         true
     }

@@ -582,8 +582,9 @@ impl OdeSystem for AnkleSystem<'_> {
     /// joint angles; joint-rate columns, ligament and activation columns analytically;
     /// fibre-length columns from one muscle's own evaluation (a fibre state acts on the joints
     /// only through its tendon force, and activation not at all on the tendon force).
+    /// Writes only the entries of [`Self::structure`] (see [`Self::write_structured_jacobian`]).
     fn jacobian(&mut self, t: f64, y: &[f64], f: &[f64], jac: &mut nalgebra::DMatrix<f64>) -> bool {
-        self.structured_jacobian(t, y, Some(f), jac);
+        self.write_structured_jacobian(t, y, Some(f), jac);
         true
     }
 }
@@ -599,10 +600,24 @@ impl AnkleSystem<'_> {
         f: Option<&[f64]>,
         jac: &mut nalgebra::DMatrix<f64>,
     ) {
+        jac.as_mut_slice().fill(0.0);
+        self.write_structured_jacobian(t, y, f, jac);
+    }
+
+    /// [`Self::structured_jacobian`] without zeroing `jac` first: it writes the same entries
+    /// on every call (the joint columns only with `f`), all inside [`OdeSystem::structure`],
+    /// and leaves the others as they were, so a matrix that only ever receives these writes
+    /// stays zero outside them (a 12.8 kB fill per Jacobian saved).
+    pub fn write_structured_jacobian(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        f: Option<&[f64]>,
+        jac: &mut nalgebra::DMatrix<f64>,
+    ) {
         let model = self.model;
         let lay = self.layout;
         let n = lay.dim();
-        jac.as_mut_slice().fill(0.0);
         self.evaluate_with(t, y, false);
         let e = &self.eval;
         let minv = e.mass_matrix.try_inverse().unwrap_or_else(Matrix2::zeros);

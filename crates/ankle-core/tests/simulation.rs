@@ -436,6 +436,59 @@ fn structured_jacobian_matches_full_finite_differences() {
     );
 }
 
+/// The integrator's Jacobian is written without clearing the matrix: the entries written must
+/// be the same at every state (then the rest stays as the integration's first zeroing left
+/// it), lie inside the declared structure (the bordered LU reads only those), and be the
+/// cleared form's values.
+#[test]
+fn structured_jacobian_writes_the_same_entries_inside_its_structure() {
+    use ankle_core::integrate::OdeSystem;
+    let m = model();
+    let inputs = Inputs::constant(&ta_excitation(m, 0.4), [1.0, 0.0, 0.0]);
+    let lay = StateLayout::of(m);
+    let n = lay.dim();
+    let mut sys = AnkleSystem::new(m, &inputs);
+    let s = sys.structure().unwrap();
+    let inside = |r: usize, c: usize| {
+        s.border.contains(&r)
+            || s.border.contains(&c)
+            || s.blocks.iter().any(|b| b.contains(&r) && b.contains(&c))
+    };
+    let mut written = None;
+    for (k, q) in [[0.0, 0.0], [deg(-20.0), deg(8.0)], [deg(15.0), deg(-6.0)]]
+        .into_iter()
+        .enumerate()
+    {
+        let mut x = rest_state(m, &inputs, 0.0, q).unwrap();
+        (x[2], x[3]) = (0.3 * k as f64, -0.2);
+        let mut f = vec![0.0; n];
+        sys.rhs(0.0, &x, &mut f);
+        let mut jac = nalgebra::DMatrix::from_element(n, n, f64::NAN);
+        assert!(sys.jacobian(0.0, &x, &f, &mut jac));
+        let mut cleared = nalgebra::DMatrix::from_element(n, n, f64::NAN);
+        sys.structured_jacobian(0.0, &x, Some(&f), &mut cleared);
+        let mask: Vec<bool> = jac.iter().map(|v| !v.is_nan()).collect();
+        for r in 0..n {
+            for c in 0..n {
+                if mask[r + c * n] {
+                    assert!(
+                        inside(r, c),
+                        "entry ({r}, {c}) written outside the structure"
+                    );
+                    assert_eq!(jac[(r, c)].to_bits(), cleared[(r, c)].to_bits());
+                } else {
+                    assert_eq!(cleared[(r, c)], 0.0, "({r}, {c}) not written but not zero");
+                }
+            }
+        }
+        assert_eq!(
+            *written.get_or_insert_with(|| mask.clone()),
+            mask,
+            "state {k}"
+        );
+    }
+}
+
 #[test]
 fn knots_are_only_where_inputs_bend() {
     let m = model();

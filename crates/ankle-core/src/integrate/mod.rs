@@ -41,7 +41,9 @@ pub trait OdeSystem {
         None
     }
     /// Optional analytic Jacobian df/dy into `jac` (dim×dim). Return false to let the
-    /// integrator use finite differences.
+    /// integrator use finite differences. `jac` holds what the integration's last call left
+    /// there (zero before its first), so a system with a [`Self::structure`] that writes the
+    /// same entries inside it every time need not clear the rest.
     fn jacobian(&mut self, _t: f64, _y: &[f64], _f: &[f64], _jac: &mut DMatrix<f64>) -> bool {
         false
     }

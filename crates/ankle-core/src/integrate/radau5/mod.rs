@@ -155,18 +155,21 @@ pub struct Radau5 {
     simd: Simd,
 }
 
-/// True if every entry is finite: v·0 is 0 for a finite v and NaN otherwise, summed in four
-/// independent lanes so that the pass vectorises (one running sum would not).
+/// True if every entry is finite: v·0 is 0 for a finite v and NaN otherwise, summed in 16
+/// independent lanes: the pass vectorises, and its four vector sums do not wait on one
+/// another (one chain of 400 dependent adds over a 40×40 Jacobian took ~0.6 µs).
+#[inline(always)]
 fn finite_sum_is_zero(v: &[f64]) -> bool {
-    let mut acc = [0.0f64; 4];
-    let chunks = v.chunks_exact(4);
+    const LANES: usize = 16;
+    let mut acc = [0.0f64; LANES];
+    let chunks = v.chunks_exact(LANES);
     let rest: f64 = chunks.remainder().iter().map(|x| x * 0.0).sum();
     for c in chunks {
-        for k in 0..4 {
+        for k in 0..LANES {
             acc[k] += c[k] * 0.0;
         }
     }
-    acc[0] + acc[1] + acc[2] + acc[3] + rest == 0.0
+    acc.iter().sum::<f64>() + rest == 0.0
 }
 
 /// Coefficients (c1, c2, c3) of the collocation polynomial of one component from its stage
@@ -238,7 +241,7 @@ impl Radau5 {
     fn jacobian<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, x: f64, st: &mut Stats) -> bool {
         st.jacobian_evals += 1;
         if sys.jacobian(x, &self.y, &self.y0, &mut self.jac) {
-            return finite_sum_is_zero(self.jac.as_slice());
+            return self.jacobian_is_finite(self.simd);
         }
         for j in 0..self.n {
             let ysafe = self.y[j];
@@ -265,6 +268,18 @@ impl Radau5 {
     }
 }
 
+impl Radau5 {
+    crate::simd::dispatch! {
+        /// Whether every entry of the Jacobian is finite (its four vector sums in one build).
+        fn jacobian_is_finite(&self: Radau5, simd) -> bool => jacobian_is_finite_portable
+    }
+
+    #[inline(always)]
+    fn jacobian_is_finite_portable(&self) -> bool {
+        finite_sum_is_zero(self.jac.as_slice())
+    }
+}
+
 impl Integrator for Radau5 {
     fn integrate_observing<S: OdeSystem + ?Sized>(
         &mut self,
@@ -278,6 +293,9 @@ impl Integrator for Radau5 {
         if self.n != n {
             *self = Self::new(n);
         }
+        // Zero once per integration: a structured Jacobian writes only its own entries, and a
+        // reused workspace may hold another system's.
+        self.jac.fill(0.0);
         let mut st = Stats::default();
         let structure = sys.structure();
         self.e1.set_structure(structure.as_ref());
