@@ -76,14 +76,18 @@ impl Equilibrium<'_> {
         }
         let a = activation.max(0.0);
         let k = MuscleConstants::new(p, c);
-        let residual = |l_ce: f64| residual_lanes(&k, c, mtu_length, a, [l_ce])[0];
-        let scan_residuals = |l_ce: [f64; SCAN_LANES]| residual_lanes(&k, c, mtu_length, a, l_ce);
+        let res = MuscleResidual {
+            k: &k,
+            c,
+            mtu_length,
+            activation: a,
+        };
         let l_min = p.min_fiber_length();
         let along_slack = mtu_length - p.tendon_slack_length;
         if along_slack <= l_min * p.cos_pennation(l_min) {
             return Ok(l_min);
         }
-        let r_min = residual(l_min);
+        let r_min = res.at(l_min);
         if !r_min.is_finite() {
             return Err(fail(format!(
                 "non-finite force at the minimum fibre length {l_min} m: {}",
@@ -100,7 +104,7 @@ impl Equilibrium<'_> {
         let margin = SLACK_MARGIN * p.optimal_fiber_length;
         let off_slack_kink = |l: f64| {
             let near_kink = l > l_slack - margin;
-            if near_kink && residual(l) == 0.0 && residual(l.max(l_slack) + margin) == 0.0 {
+            if near_kink && res.at(l) == 0.0 && res.at(l.max(l_slack) + margin) == 0.0 {
                 l.max(l_slack) + margin
             } else {
                 l
@@ -124,7 +128,7 @@ impl Equilibrium<'_> {
         // SCAN_LANES points per evaluation, then in order as a one-at-a-time scan would see them.
         for first in (1..=intervals).step_by(SCAN_LANES) {
             let points: [f64; SCAN_LANES] = std::array::from_fn(|j| scan_point(first + j));
-            let values = scan_residuals(points);
+            let values = res.lanes(points);
             for (&l1, &r1) in points.iter().zip(&values).take(intervals + 1 - first) {
                 if !r1.is_finite() {
                     return Err(fail(format!(
@@ -133,7 +137,13 @@ impl Equilibrium<'_> {
                     )));
                 }
                 if r1 <= 0.0 {
-                    return Ok(off_slack_kink(bracketed_root(&residual, l0, r0, l1, r1)));
+                    // Without a scan the bracket is the whole range: narrow it in lanes first.
+                    let (l0, r0, l1, r1) = if intervals == 1 {
+                        narrow_bracket(&res, l0, r0, l1, r1)
+                    } else {
+                        (l0, r0, l1, r1)
+                    };
+                    return Ok(off_slack_kink(bracketed_root(&res, l0, r0, l1, r1)));
                 }
                 (l0, r0) = (l1, r1);
             }
@@ -148,6 +158,54 @@ impl Equilibrium<'_> {
              (residual {r0:e} at the slack end): {}",
             describe()
         )))
+    }
+}
+
+/// A residual the root searches evaluate at one point; closures are residuals too (tests).
+pub(crate) trait Residual {
+    fn at(&self, l: f64) -> f64;
+}
+
+impl<F: Fn(f64) -> f64> Residual for F {
+    #[inline(always)]
+    fn at(&self, l: f64) -> f64 {
+        self(l)
+    }
+}
+
+/// One muscle's static-equilibrium residual ([`residual_lanes`]). A type rather than a closure
+/// so that its evaluations, and the searches that make them (`#[inline(always)]`), compile into
+/// the caller's vector build: a closure's body is its own function, built portable.
+struct MuscleResidual<'a> {
+    k: &'a MuscleConstants,
+    c: &'a MuscleCurves,
+    mtu_length: f64,
+    activation: f64,
+}
+
+/// A residual evaluated at [`SCAN_LANES`] points together.
+trait Lanes {
+    fn lanes(&self, l: [f64; SCAN_LANES]) -> [f64; SCAN_LANES];
+}
+
+impl<F: Fn([f64; SCAN_LANES]) -> [f64; SCAN_LANES]> Lanes for F {
+    #[inline(always)]
+    fn lanes(&self, l: [f64; SCAN_LANES]) -> [f64; SCAN_LANES] {
+        self(l)
+    }
+}
+
+impl Lanes for MuscleResidual<'_> {
+    #[inline(always)]
+    fn lanes(&self, l_ce: [f64; SCAN_LANES]) -> [f64; SCAN_LANES] {
+        residual_lanes(self.k, self.c, self.mtu_length, self.activation, l_ce)
+    }
+}
+
+impl Residual for MuscleResidual<'_> {
+    #[inline(always)]
+    fn at(&self, l_ce: f64) -> f64 {
+        residual_lanes(self.k, self.c, self.mtu_length, self.activation, [l_ce])[0]
     }
 }
 
@@ -172,6 +230,43 @@ fn residual_lanes<const L: usize>(
     std::array::from_fn(|i| f_t[i] - (activation * f_l[i] + f_pe[i]) * cos[i])
 }
 
+/// Lane evaluations that narrow a bracket [l0, l1] with r(l0) > 0 ≥ r(l1) before
+/// [`bracketed_root`]: each takes [`SCAN_LANES`] evenly spaced interior points together and
+/// keeps the first sub-interval where r changes sign. Used where r is non-increasing, so its
+/// one sign change stays inside (elsewhere roots closer than a fifth of the bracket could be
+/// missed). An inactive muscle's scan-free bracket spans the whole fibre range, where Illinois
+/// steps on the exponential residual took 30-40 evaluations one after another; three rounds
+/// (125× narrower) leave ~10 (the default model's inactive muscles at rest: ~14 → ~8 µs).
+/// A round stops at an exact zero and leaves a non-finite value to the one-at-a-time search.
+#[inline(always)]
+fn narrow_bracket(
+    r: &impl Lanes,
+    mut l0: f64,
+    mut r0: f64,
+    mut l1: f64,
+    mut r1: f64,
+) -> (f64, f64, f64, f64) {
+    const ROUNDS: usize = 3;
+    for _ in 0..ROUNDS {
+        if r1 == 0.0 {
+            break;
+        }
+        let w = l1 - l0;
+        let points: [f64; SCAN_LANES] =
+            std::array::from_fn(|j| l0 + w * ((j + 1) as f64 / (SCAN_LANES + 1) as f64));
+        let values = r.lanes(points);
+        if values.iter().any(|v| !v.is_finite()) {
+            break;
+        }
+        match values.iter().position(|&v| v <= 0.0) {
+            Some(0) => (l1, r1) = (points[0], values[0]),
+            Some(j) => (l0, r0, l1, r1) = (points[j - 1], values[j - 1], points[j], values[j]),
+            None => (l0, r0) = (points[SCAN_LANES - 1], values[SCAN_LANES - 1]),
+        }
+    }
+    (l0, r0, l1, r1)
+}
+
 /// A root of r on [l0, l1] with r(l0) > 0 ≥ r(l1), to round-off: the bracket shrinks until
 /// its ends are adjacent floats and the end with the smaller |r| is returned, as bisection
 /// would. Illinois steps (regula falsi; an end kept twice has its value halved), a step below
@@ -179,8 +274,9 @@ fn residual_lanes<const L: usize>(
 /// whenever three steps did not halve the bracket. On the default model's muscles: 9-11
 /// evaluations after an active muscle's scan, 3-40 over an inactive one's whole range, where
 /// bisection took ~55; never much more than twice bisection's.
+#[inline(always)]
 pub(crate) fn bracketed_root(
-    r: &impl Fn(f64) -> f64,
+    r: &(impl Residual + ?Sized),
     mut l0: f64,
     mut r0: f64,
     mut l1: f64,
@@ -224,7 +320,7 @@ pub(crate) fn bracketed_root(
                 mid
             }
         };
-        let rl = r(l);
+        let rl = r.at(l);
         if rl == 0.0 {
             return l;
         }
@@ -352,6 +448,29 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    proptest! {
+        /// On a decreasing residual the lane rounds keep the sign change, shrink the bracket
+        /// 125-fold, and the root found after them is bisection's on the whole bracket.
+        #[test]
+        fn narrowing_keeps_the_first_sign_change(
+            root in 0.02f64..0.3,
+            below in 1e-4f64..0.2,
+            above in 1e-4f64..0.2,
+            stiffness in 1.0f64..200.0,
+        ) {
+            let f = move |l: f64| (stiffness * (root - l)).exp_m1();
+            let lanes = |l: [f64; SCAN_LANES]| l.map(f);
+            let (l0, l1) = (root - below, root + above);
+            let (a, ra, b, rb) = narrow_bracket(&lanes, l0, f(l0), l1, f(l1));
+            prop_assert!(l0 <= a && a < b && b <= l1);
+            prop_assert!(ra > 0.0 && rb <= 0.0, "{ra} {rb}");
+            prop_assert!(rb == 0.0 || b - a <= (l1 - l0) / 124.0, "{} of {}", b - a, l1 - l0);
+            let fast = bracketed_root(&f, a, ra, b, rb);
+            let slow = bisection(&f, l0, f(l0), l1, f(l1));
+            prop_assert!(ulps_apart(fast, slow) <= 8, "{fast} vs {slow}");
         }
     }
 
