@@ -29,7 +29,7 @@ impl AnkleSystem<'_> {
     /// on every call (the joint columns only with `f`), all inside [`OdeSystem::structure`],
     /// and leaves the others as they were, so a matrix that only ever receives these writes
     /// stays zero outside them (a 12.8 kB fill per Jacobian saved).
-    pub fn write_structured_jacobian(
+    pub(crate) fn write_structured_jacobian(
         &mut self,
         t: f64,
         y: &[f64],

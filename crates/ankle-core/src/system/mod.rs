@@ -583,7 +583,8 @@ impl OdeSystem for AnkleSystem<'_> {
     /// joint angles; joint-rate columns, ligament and activation columns analytically;
     /// fibre-length columns from one muscle's own evaluation (a fibre state acts on the joints
     /// only through its tendon force, and activation not at all on the tendon force).
-    /// Writes only the entries of [`Self::structure`] (see [`Self::write_structured_jacobian`]).
+    /// Writes only the entries of [`Self::structure`], the same ones at every state, and leaves
+    /// the rest of `jac` as it was.
     fn jacobian(&mut self, t: f64, y: &[f64], f: &[f64], jac: &mut nalgebra::DMatrix<f64>) -> bool {
         self.write_structured_jacobian(t, y, Some(f), jac);
         true
