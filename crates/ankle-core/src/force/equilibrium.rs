@@ -161,9 +161,15 @@ impl Equilibrium<'_> {
     }
 }
 
-/// A residual the root searches evaluate at one point; closures are residuals too (tests).
+/// A residual the root searches evaluate: at one point, or at [`SCAN_LANES`] points together
+/// (by default one at a time). Closures of one point are residuals too (tests).
 pub(crate) trait Residual {
     fn at(&self, l: f64) -> f64;
+
+    #[inline(always)]
+    fn lanes(&self, l: [f64; SCAN_LANES]) -> [f64; SCAN_LANES] {
+        l.map(|l| self.at(l))
+    }
 }
 
 impl<F: Fn(f64) -> f64> Residual for F {
@@ -183,29 +189,15 @@ struct MuscleResidual<'a> {
     activation: f64,
 }
 
-/// A residual evaluated at [`SCAN_LANES`] points together.
-trait Lanes {
-    fn lanes(&self, l: [f64; SCAN_LANES]) -> [f64; SCAN_LANES];
-}
-
-impl<F: Fn([f64; SCAN_LANES]) -> [f64; SCAN_LANES]> Lanes for F {
-    #[inline(always)]
-    fn lanes(&self, l: [f64; SCAN_LANES]) -> [f64; SCAN_LANES] {
-        self(l)
-    }
-}
-
-impl Lanes for MuscleResidual<'_> {
-    #[inline(always)]
-    fn lanes(&self, l_ce: [f64; SCAN_LANES]) -> [f64; SCAN_LANES] {
-        residual_lanes(self.k, self.c, self.mtu_length, self.activation, l_ce)
-    }
-}
-
 impl Residual for MuscleResidual<'_> {
     #[inline(always)]
     fn at(&self, l_ce: f64) -> f64 {
         residual_lanes(self.k, self.c, self.mtu_length, self.activation, [l_ce])[0]
+    }
+
+    #[inline(always)]
+    fn lanes(&self, l_ce: [f64; SCAN_LANES]) -> [f64; SCAN_LANES] {
+        residual_lanes(self.k, self.c, self.mtu_length, self.activation, l_ce)
     }
 }
 
@@ -240,7 +232,7 @@ fn residual_lanes<const L: usize>(
 /// A round stops at an exact zero and leaves a non-finite value to the one-at-a-time search.
 #[inline(always)]
 fn narrow_bracket(
-    r: &impl Lanes,
+    r: &impl Residual,
     mut l0: f64,
     mut r0: f64,
     mut l1: f64,
@@ -462,9 +454,8 @@ mod tests {
             stiffness in 1.0f64..200.0,
         ) {
             let f = move |l: f64| (stiffness * (root - l)).exp_m1();
-            let lanes = |l: [f64; SCAN_LANES]| l.map(f);
             let (l0, l1) = (root - below, root + above);
-            let (a, ra, b, rb) = narrow_bracket(&lanes, l0, f(l0), l1, f(l1));
+            let (a, ra, b, rb) = narrow_bracket(&f, l0, f(l0), l1, f(l1));
             prop_assert!(l0 <= a && a < b && b <= l1);
             prop_assert!(ra > 0.0 && rb <= 0.0, "{ra} {rb}");
             prop_assert!(rb == 0.0 || b - a <= (l1 - l0) / 124.0, "{} of {}", b - a, l1 - l0);

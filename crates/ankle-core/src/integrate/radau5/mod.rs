@@ -236,6 +236,16 @@ impl Radau5 {
         }
     }
 
+    crate::simd::dispatch! {
+        /// Whether every entry of the Jacobian is finite (in the AVX2 build, four vector sums).
+        fn jacobian_is_finite(&self: Radau5, simd) -> bool => jacobian_is_finite_portable
+    }
+
+    #[inline(always)]
+    fn jacobian_is_finite_portable(&self) -> bool {
+        finite_sum_is_zero(self.jac.as_slice())
+    }
+
     /// df/dy at (x, y): analytic if the system offers it, else forward differences.
     /// False if the Jacobian has non-finite entries.
     fn jacobian<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, x: f64, st: &mut Stats) -> bool {
@@ -265,18 +275,6 @@ impl Radau5 {
             }
         }
         true
-    }
-}
-
-impl Radau5 {
-    crate::simd::dispatch! {
-        /// Whether every entry of the Jacobian is finite (its four vector sums in one build).
-        fn jacobian_is_finite(&self: Radau5, simd) -> bool => jacobian_is_finite_portable
-    }
-
-    #[inline(always)]
-    fn jacobian_is_finite_portable(&self) -> bool {
-        finite_sum_is_zero(self.jac.as_slice())
     }
 }
 
