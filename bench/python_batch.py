@@ -87,7 +87,7 @@ def main() -> None:
 
     print(f"# ankle.simulate_batch vs Rust core: {a.n} trajectories × {a.duration} s, "
           f"{a.samples} samples, {a.method}; {len(small.columns)} columns; "
-          f"{os.cpu_count()} CPUs; load average {os.getloadavg()[0]:.2f}; "
+          f"{os.cpu_count()} CPUs ({ankle.simd_build()} kernels); load average {os.getloadavg()[0]:.2f}; "
           f"medians of {a.repeats}")
     print()
     print("| measurement | seconds (median) | runs |")

@@ -361,3 +361,47 @@ def test_prescribe_errors(model):
         ankle.prescribe(model, t, qa=t, qs=t[:3])
     with pytest.raises(ankle.InputError):
         ankle.prescribe(model, t, qa=np.full(11, np.nan), qs=0 * t)
+
+
+# --------------------------------------------------------------------------- vector builds
+_SIMD_CHILD = """
+import sys, warnings, numpy as np
+with warnings.catch_warnings(record=True) as w:
+    warnings.simplefilter("always")
+    import ankle
+m = ankle.Model.default()
+t = np.linspace(0.0, 0.3, 7)
+exc = np.zeros((len(t), len(m.muscle_names))); exc[:, m.muscle_names.index("tib_ant")] = 0.5
+r = ankle.simulate(m, t, excitation=exc)
+np.save(sys.argv[1], r.data)
+print(ankle.simd_build())
+print(" | ".join(str(x.message) for x in w if issubclass(x.category, RuntimeWarning)))
+"""
+
+
+def test_simd_cap_changes_no_result_and_a_bad_value_warns(tmp_path):
+    """``ANKLE_SIMD`` only picks the vector build: every build gives the same bits; a value
+    naming none warns at import (naming the variable) and runs the default build."""
+    import os
+    import subprocess
+    import sys
+
+    def child(value):
+        env = {k: v for k, v in os.environ.items() if k != "ANKLE_SIMD"}
+        if value is not None:
+            env["ANKLE_SIMD"] = value
+        out = tmp_path / f"{value}.npy"
+        p = subprocess.run([sys.executable, "-c", _SIMD_CHILD, str(out)], env=env,
+                           capture_output=True, text=True, check=True)
+        build, warned = (p.stdout.splitlines() + [""])[:2]
+        return np.load(out), build, warned
+
+    default, build, warned = child(None)
+    assert build in ("portable", "avx2", "avx512") and warned == ""
+    portable, build_p, warned_p = child("portable")
+    assert build_p == "portable" and warned_p == ""
+    np.testing.assert_array_equal(portable, default)
+    bad, build_b, warned_b = child("sse9")
+    assert build_b == build
+    assert "ANKLE_SIMD" in warned_b and "sse9" in warned_b
+    np.testing.assert_array_equal(bad, default)

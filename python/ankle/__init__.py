@@ -15,10 +15,11 @@ first use (``ankle.plot``) so ``import ankle`` never needs matplotlib or dask.
 from __future__ import annotations
 
 import importlib
+import warnings
 from typing import Any
 
 from . import batch, curves
-from ._ankle import Model, __version__
+from ._ankle import Model, __version__, _simd_env_error, simd_build
 from .batch import BatchResult, prescribe_batch, simulate_batch
 from .errors import (
     AnkleError,
@@ -48,8 +49,13 @@ __all__ = [
     "IntegrationError",
     "NumericalError",
     "AnkleIOError",
+    "simd_build",
     "__version__",
 ]
+
+if (_why := _simd_env_error()) is not None:
+    # The variable only caps the speed of identical results, so a typo warns rather than fails.
+    warnings.warn(f"{_why}; running the widest build this CPU suits", RuntimeWarning, stacklevel=2)
 
 _LAZY = ("plot", "dask")
 

@@ -118,6 +118,9 @@ def _core_batch_seconds(
     atol: float = 1e-8,
 ) -> float: ...
 
+def simd_build() -> str: ...
+def _simd_env_error() -> Optional[str]: ...
+
 BATCH_OK: int
 BATCH_INTEGRATION_ERROR: int
 BATCH_NUMERICAL_ERROR: int

@@ -155,6 +155,10 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
+    if let Err(why) = ankle_core::simd::env_build() {
+        // It only caps the speed of identical results, so a typo warns rather than fails.
+        eprintln!("warning: {why}; running the widest build this CPU suits");
+    }
     let result = match cli.command {
         Command::Simulate(args) => return simulate_cmd::run(&args),
         Command::Batch(args) => return batch::run(&args),

@@ -143,6 +143,43 @@ fn excitation_activates_the_muscle() {
     assert!(last[f] > 50.0, "tendon force {}", last[f]);
 }
 
+/// `ANKLE_SIMD` picks the vector build, which changes no output byte; a value naming no build
+/// warns (naming the variable) and runs the default one.
+#[test]
+fn simd_cap_changes_no_result_and_a_bad_value_warns() {
+    let tmp = TempDir::new().unwrap();
+    let run = |simd: Option<&str>, name: &str| {
+        let out = tmp.path().join(name);
+        let mut cmd = ankle();
+        cmd.env_remove("ANKLE_SIMD");
+        if let Some(v) = simd {
+            cmd.env("ANKLE_SIMD", v);
+        }
+        let a = cmd
+            .arg("simulate")
+            .arg(example("excitation.csv"))
+            .args(["--t-out", "0,0.1,0.2,0.4", "-q", "-o"])
+            .arg(&out)
+            .assert()
+            .success();
+        let stderr = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+        (fs::read(&out).unwrap(), stderr)
+    };
+    let (default, quiet) = run(None, "default.csv");
+    assert!(quiet.is_empty(), "{quiet}");
+    for v in ["portable", "AVX2", "avx512"] {
+        let (out, stderr) = run(Some(v), &format!("{v}.csv"));
+        assert!(stderr.is_empty(), "{v}: {stderr}");
+        assert!(out == default, "ANKLE_SIMD={v} changed the output");
+    }
+    let (out, stderr) = run(Some("sse9"), "bad.csv");
+    assert!(out == default);
+    assert!(
+        stderr.contains("warning: ANKLE_SIMD=\"sse9\"") && stderr.contains("avx2"),
+        "{stderr}"
+    );
+}
+
 #[test]
 fn prescribed_euler_reports_required_moments() {
     let tmp = TempDir::new().unwrap();

@@ -366,10 +366,25 @@ fn broadcast2(
     Ok((fa, fb, shape))
 }
 
+/// The vector build the kernels run in this process (`portable`, `avx2` or `avx512`; results
+/// are bit for bit the same in each).
+#[pyfunction]
+fn simd_build() -> &'static str {
+    ankle_core::simd::Simd::detect().name()
+}
+
+/// Why `ANKLE_SIMD` is ignored, or `None` when it is unset or names a build.
+#[pyfunction]
+fn _simd_env_error() -> Option<String> {
+    ankle_core::simd::env_build().err()
+}
+
 #[pymodule]
 fn _ankle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyModel>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(simd_build, m)?)?;
+    m.add_function(wrap_pyfunction!(_simd_env_error, m)?)?;
     sim::register(m)?;
     curves::register(m)?;
     batch::register(m)?;
