@@ -3,6 +3,8 @@
 //! All three run the same operations without fused multiply-add, so their results are bit for
 //! bit the same; the wider builds only keep more values in registers.
 
+use std::sync::atomic::{AtomicU8, Ordering};
+
 /// A vector instruction set the lane kernels are compiled for, narrowest first (the order
 /// `detect_up_to` compares by).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -14,26 +16,31 @@ pub enum Simd {
     Avx512,
 }
 
+/// [`Simd::detect`]'s choice: 0 before the first call, else 1 + the build's index in `ALL`.
+static CHOSEN: AtomicU8 = AtomicU8::new(0);
+
 impl Simd {
     /// The build the kernels run: the one `ANKLE_SIMD` names, else the widest build worth
     /// running on this CPU (either narrowed to what the CPU supports; chosen once per process).
     ///
     /// That is the widest build the CPU supports, except on Intel's Skylake server family
     /// (Skylake-SP/X, Cascade Lake, Cooper Lake), which runs the AVX2 build: there the AVX-512
-    /// build measured 9-13 % slower (docs/decisions.md, session 14).
+    /// build took 1.19 times the AVX2 build's time (docs/decisions.md, session 14).
     #[inline]
     pub fn detect() -> Self {
-        use std::sync::atomic::{AtomicU8, Ordering};
-        // 0: not chosen yet; else 1 + the build's position in `ALL`.
-        static CHOSEN: AtomicU8 = AtomicU8::new(0);
         match CHOSEN.load(Ordering::Relaxed) {
-            0 => {
-                let s = Self::choose(env_build().ok().flatten(), cpu_prefers_avx2());
-                CHOSEN.store(1 + s as u8, Ordering::Relaxed);
-                s
-            }
+            0 => Self::choose_once(),
             k => Self::ALL[usize::from(k - 1)],
         }
+    }
+
+    /// [`Simd::detect`]'s first call (out of line, so the cached path inlines).
+    #[cold]
+    #[inline(never)]
+    fn choose_once() -> Self {
+        let s = Self::choose(env_build().ok().flatten(), cpu_prefers_avx2());
+        CHOSEN.store(1 + s as u8, Ordering::Relaxed);
+        s
     }
 
     /// Every build, narrowest first (the discriminants index it).
