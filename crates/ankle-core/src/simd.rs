@@ -25,7 +25,7 @@ impl Simd {
     ///
     /// That is the widest build the CPU supports, except on Intel's Skylake server family
     /// (Skylake-SP/X, Cascade Lake, Cooper Lake), which runs the AVX2 build: there the AVX-512
-    /// build took 1.19 times the AVX2 build's time (docs/decisions.md, session 14).
+    /// build took 1.04-1.19 times the AVX2 build's time (docs/decisions.md, session 14).
     #[inline]
     pub fn detect() -> Self {
         match CHOSEN.load(Ordering::Relaxed) {
@@ -140,7 +140,7 @@ fn build_from(value: Result<String, std::env::VarError>) -> Result<Option<Simd>,
 }
 
 /// Whether this CPU is of Intel's Skylake server family (family 6, model 85: Skylake-SP and
-/// -X, Cascade Lake, Cooper Lake), whose AVX-512 build measured 13 % slower than its AVX2 one.
+/// -X, Cascade Lake, Cooper Lake), whose AVX-512 build measured 4-19 % slower than its AVX2 one.
 fn cpu_prefers_avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
