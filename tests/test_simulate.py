@@ -379,7 +379,7 @@ print(" | ".join(str(x.message) for x in w if issubclass(x.category, RuntimeWarn
 """
 
 
-def test_simd_cap_changes_no_result_and_a_bad_value_warns(tmp_path):
+def test_simd_build_changes_no_result_and_a_bad_value_warns(tmp_path):
     """``ANKLE_SIMD`` only picks the vector build: every build gives the same bits; a value
     naming none warns at import (naming the variable) and runs the default build."""
     import os

@@ -54,8 +54,8 @@ __all__ = [
 ]
 
 if (_why := _simd_env_error()) is not None:
-    # The variable only caps the speed of identical results, so a typo warns rather than fails.
-    warnings.warn(f"{_why}; running the widest build this CPU suits", RuntimeWarning, stacklevel=2)
+    # The build changes only the speed of identical results, so a typo warns, not fails.
+    warnings.warn(_why, RuntimeWarning, stacklevel=2)
 
 _LAZY = ("plot", "dask")
 

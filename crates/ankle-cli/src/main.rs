@@ -156,8 +156,8 @@ fn main() -> ExitCode {
     }
     let cli = Cli::parse();
     if let Err(why) = ankle_core::simd::env_build() {
-        // It only caps the speed of identical results, so a typo warns rather than fails.
-        eprintln!("warning: {why}; running the widest build this CPU suits");
+        // The build changes only the speed of identical results, so a typo warns, not fails.
+        eprintln!("warning: {why}");
     }
     let result = match cli.command {
         Command::Simulate(args) => return simulate_cmd::run(&args),

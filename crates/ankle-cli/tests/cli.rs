@@ -146,7 +146,7 @@ fn excitation_activates_the_muscle() {
 /// `ANKLE_SIMD` picks the vector build, which changes no output byte; a value naming no build
 /// warns (naming the variable) and runs the default one.
 #[test]
-fn simd_cap_changes_no_result_and_a_bad_value_warns() {
+fn simd_build_changes_no_result_and_a_bad_value_warns() {
     let tmp = TempDir::new().unwrap();
     let run = |simd: Option<&str>, name: &str| {
         let out = tmp.path().join(name);

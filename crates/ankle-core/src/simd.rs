@@ -49,12 +49,11 @@ impl Simd {
     /// The widest supported build up to `asked` if given, else up to AVX2 where
     /// `prefers_avx2` and AVX-512 elsewhere.
     fn choose(asked: Option<Self>, prefers_avx2: bool) -> Self {
-        let policy = if prefers_avx2 {
+        let widest = asked.unwrap_or(if prefers_avx2 {
             Self::Avx2
         } else {
             Self::Avx512
-        };
-        let widest = asked.unwrap_or(policy);
+        });
         [Self::Avx512, Self::Avx2]
             .into_iter()
             .find(|&s| s <= widest && s.is_supported())
@@ -129,7 +128,7 @@ pub fn env_build() -> Result<Option<Simd>, String> {
 /// [`env_build`] of the variable's value as `std::env::var` reads it.
 fn build_from(value: Result<String, std::env::VarError>) -> Result<Option<Simd>, String> {
     let bad = |v: &dyn std::fmt::Debug| {
-        format!("{ENV_VAR}={v:?} names no build; use portable, avx2 or avx512")
+        format!("{ENV_VAR}={v:?} names no build (portable, avx2 or avx512); the default one runs")
     };
     match value {
         Err(std::env::VarError::NotPresent) => Ok(None),
