@@ -67,7 +67,8 @@ def main(out: pathlib.Path) -> None:
 
     # 5. A parameter sweep: 100 trajectories, each with its own ligament stiffness and
     #    tibialis anterior strength, in one call (parallel, GIL released). No models are built
-    #    in Python: `variants` scales the parameters per trajectory.
+    #    in Python: `variants` scales the parameters per trajectory. `progress=True` draws a
+    #    progress line on stderr; Ctrl-C stops a long run or batch.
     n = 100
     rng = np.random.default_rng(0)
     stiffness = rng.uniform(0.5, 2.0, n)
@@ -79,6 +80,7 @@ def main(out: pathlib.Path) -> None:
         model, ts, excitation=exc, method="rk45",
         variants={"ligaments.*.elastic_a": stiffness,
                   "muscles.tib_ant.max_isometric_force": strength},
+        progress=True,
     )
     sweep.raise_for_status()
     final_df = np.degrees(sweep["euler_x"][:, -1])

@@ -1,5 +1,6 @@
-"""Batches: shapes and dtypes, argument errors, GIL release, equality with serial runs,
-per-trajectory failures (integration, invalid variant, panic), parameter sweeps."""
+"""Batches: shapes and dtypes, argument errors, GIL release, progress and Ctrl-C, equality
+with serial runs, per-trajectory failures (integration, invalid variant, panic), parameter
+sweeps."""
 from __future__ import annotations
 
 import json
@@ -234,6 +235,71 @@ def test_gil_released_during_batch(model):
     # With the GIL held the thread could not run during the call (a tick at most); released,
     # it ticks about once a millisecond.
     assert during >= 20, (during, elapsed)
+
+
+def _sized_batch(model, t, seconds):
+    """A trajectory count for about `seconds` of rk45 batch on this machine."""
+    start = time.perf_counter()
+    ankle.simulate_batch(model, t, n=8, method="rk45")
+    per = (time.perf_counter() - start) / 8
+    return int(min(20000, max(50, seconds / per)))
+
+
+def test_progress_is_reported_and_changes_no_result(model):
+    t = np.linspace(0.0, 1.0, 101)
+    n = _sized_batch(model, t, 0.6)
+    calls = []
+    r = ankle.simulate_batch(model, t, n=n, method="rk45",
+                             progress=lambda done, total: calls.append((done, total)))
+    plain = ankle.simulate_batch(model, t, n=n, method="rk45")
+    assert np.array_equal(r.data, plain.data) and r.ok.all()
+    done = [c[0] for c in calls]
+    assert all(c[1] == n for c in calls)
+    assert done[0] == 0 and done[-1] == n and done == sorted(done)
+    assert len(calls) >= 3, calls  # start, at least one poll while running (0.1 s), end
+
+
+def test_progress_true_writes_a_line_to_stderr(model, capsys):
+    t = np.linspace(0.0, 0.5, 26)
+    ankle.prescribe_batch(model, t, qa=np.radians(5.0) * t, qs=0.0 * t, n=3, progress=True)
+    err = capsys.readouterr().err
+    assert err.endswith("\n") and "prescribe_batch: 3/3 trajectories (100 %)" in err
+    assert "prescribe_batch: 0/3 trajectories (0 %)" in err
+
+
+def test_progress_errors(model):
+    with pytest.raises(ankle.InputError, match="progress"):
+        ankle.simulate_batch(model, T, n=2, progress=3)
+
+    def fails(done, total):
+        raise ValueError("from the callback")
+
+    with pytest.raises(ValueError, match="from the callback"):
+        ankle.simulate_batch(model, T, n=2, progress=fails)
+
+
+def test_ctrl_c_stops_a_running_batch(model):
+    """SIGINT during a batch (sent from the progress callback, so its timing is known)
+    raises KeyboardInterrupt; the callback exception path cancels the same way."""
+    import os
+    import signal
+
+    t = np.linspace(0.0, 1.0, 101)
+    n = _sized_batch(model, t, 2.0)
+    calls = []
+
+    def interrupt(done, total):
+        calls.append(done)
+        if len(calls) == 2:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    with pytest.raises(KeyboardInterrupt):
+        ankle.simulate_batch(model, t, n=n, method="rk45", progress=interrupt)
+    assert calls[1] < n, (calls, n)  # the signal came while the batch ran
+    assert len(calls) == 2, "no poll after the interrupt"
+
+    # The process and the module are fine afterwards.
+    assert ankle.simulate_batch(model, T, n=2).ok.all()
 
 
 # ------------------------------------------------------------------------------ batch == serial

@@ -405,3 +405,38 @@ def test_simd_build_changes_no_result_and_a_bad_value_warns(tmp_path):
     assert build_b == build
     assert "ANKLE_SIMD" in warned_b and "sse9" in warned_b
     np.testing.assert_array_equal(bad, default)
+
+
+@pytest.mark.parametrize("kind", ["simulate", "prescribe"])
+def test_ctrl_c_stops_a_long_single_run(model, kind):
+    """SIGINT during one long run raises KeyboardInterrupt within a poll (0.1 s), not when
+    the run would have ended; the module works afterwards."""
+    import os
+    import signal
+    import threading
+    import time
+
+    def run(t_end):
+        t = np.linspace(0.0, t_end, int(100 * t_end) + 1)
+        wave = np.sin(2 * np.pi * t)
+        if kind == "simulate":
+            mom = np.zeros((len(t), 3))
+            mom[:, 0] = 5.0 * wave
+            return ankle.simulate(model, t, moment=mom, method="rk45", rtol=1e-9, atol=1e-11)
+        return ankle.prescribe(model, t, qa=0.2 * wave, qs=0.0 * t, method="rk45", rtol=1e-9,
+                               atol=1e-11)
+
+    start = time.perf_counter()
+    run(1.0)
+    per_second = time.perf_counter() - start
+    t_end = min(5000.0, 8.0 / per_second)  # about 8 s of work uninterrupted
+    timer = threading.Timer(0.2, lambda: os.kill(os.getpid(), signal.SIGINT))
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        run(t_end)
+    elapsed = time.perf_counter() - start
+    timer.join()
+    # Interrupted at the first poll after 0.2 s, far from the ~8 s the run needs.
+    assert elapsed < 4.0, elapsed
+    assert run(0.1).data.shape[0] == 11

@@ -1,7 +1,7 @@
 """Type stubs of the compiled extension ``ankle._ankle``."""
 
 from os import PathLike
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 from typing_extensions import final
@@ -88,6 +88,7 @@ def _simulate_batch(
     rtol: float = 1e-6,
     atol: float = 1e-8,
     max_steps: Optional[int] = None,
+    progress: Optional[Callable[[int, int], Any]] = None,
     _panic_at: Optional[int] = None,
 ) -> Dict[str, Any]: ...
 def _prescribe_batch(
@@ -104,6 +105,7 @@ def _prescribe_batch(
     rtol: float = 1e-6,
     atol: float = 1e-8,
     max_steps: Optional[int] = None,
+    progress: Optional[Callable[[int, int], Any]] = None,
     _panic_at: Optional[int] = None,
 ) -> Dict[str, Any]: ...
 def _core_batch_seconds(

@@ -13,12 +13,19 @@ returned.
 >>> r = ankle.simulate_batch(m, t, moment=mom, method="rk45")
 >>> r.data.shape[:2], r.ok.all()
 ((4, 21), np.True_)
+
+A long batch reports progress (``progress=True``: a line on stderr; or a callable
+``f(finished, total)``, called every 0.1 s and at the end) and stops on Ctrl-C within 0.1 s:
+the trajectories not yet started are skipped, the running ones stop at their next step, and
+``KeyboardInterrupt`` is raised.
 """
 
 from __future__ import annotations
 
 import numbers
-from typing import Any, Dict, Iterator, List, Mapping, Optional
+import sys
+import time
+from typing import Any, Callable, Dict, Iterator, List, Mapping, Optional, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -251,6 +258,46 @@ def _tol(x: float, name: str) -> float:
         raise InputError(f"input `{name}`: must be a number, got {x!r}") from None
 
 
+#: ``progress=``: ``True`` for a line on stderr, or ``f(finished, total)``.
+Progress = Union[None, bool, Callable[[int, int], Any]]
+
+
+class StderrProgress:
+    """``progress=True``: one line on stderr, rewritten in place, e.g.
+    ``simulate_batch: 412/1000 trajectories (41 %), 2.1 s, ~3.0 s left``; ends with a newline
+    when every trajectory has finished."""
+
+    def __init__(self, label: str, stream: Any = None) -> None:
+        self.label = label
+        self.stream = stream if stream is not None else sys.stderr
+        self.start = time.perf_counter()
+        self.width = 0
+
+    def __call__(self, finished: int, total: int) -> None:
+        elapsed = time.perf_counter() - self.start
+        pct = 100.0 * finished / total if total else 100.0
+        line = f"\r{self.label}: {finished}/{total} trajectories ({pct:.0f} %), {elapsed:.1f} s"
+        if 0 < finished < total:
+            line += f", ~{elapsed * (total - finished) / finished:.1f} s left"
+        # Blank out what is left of a longer previous line.
+        self.width, pad = len(line), " " * max(0, self.width - len(line))
+        self.stream.write(line + pad + ("\n" if finished >= total else ""))
+        self.stream.flush()
+
+
+def _progress(progress: Progress, label: str) -> Optional[Callable[[int, int], Any]]:
+    if progress is None or progress is False:
+        return None
+    if progress is True:
+        return StderrProgress(label)
+    if not callable(progress):
+        raise InputError(
+            f"input `progress`: must be True, False, None or a callable f(finished, total), "
+            f"got {progress!r}"
+        )
+    return progress
+
+
 def _wrap(d: Dict[str, Any], times: Optional[NDArray[np.float64]] = None) -> BatchResult:
     return BatchResult(
         d["columns"], d["data"], d["status"], d["errors"], d["stats"], d["final_state"], times
@@ -272,6 +319,7 @@ def simulate_batch(
     rtol: float = 1e-6,
     atol: float = 1e-8,
     max_steps: Optional[int] = None,
+    progress: Progress = None,
 ) -> BatchResult:
     """Forward simulations of ``N`` trajectories over the same times ``t`` (s), in parallel.
 
@@ -291,9 +339,13 @@ def simulate_batch(
 
     ``threads``: ``None`` uses every core, ``k`` a local pool of ``k`` threads. ``method``:
     ``"implicit"`` (Radau IIA) or ``"rk45"``; ``rtol``, ``atol``: tolerances; ``max_steps``:
-    the integrator's step limit per trajectory. Invalid arguments raise
-    :class:`ankle.InputError` before anything runs; failures of single trajectories are
-    reported in the result's ``status`` and ``errors``.
+    the integrator's step limit per trajectory. ``progress``: ``True`` writes a progress line
+    to stderr, a callable ``f(finished, total)`` is called at the start, every 0.1 s and at the
+    end (an exception it raises stops the batch as Ctrl-C does, and is raised). Invalid
+    arguments raise :class:`ankle.InputError` before anything runs; failures of single
+    trajectories are reported in the result's ``status`` and ``errors``. Ctrl-C stops the
+    batch within 0.1 s (running trajectories at their next step) and raises
+    ``KeyboardInterrupt``.
 
     >>> m = ankle.Model.default(); t = np.linspace(0, 0.5, 51)
     >>> r = ankle.simulate_batch(m, t, moment=np.tile([2.0, 0, 0], (51, 1)),
@@ -315,6 +367,7 @@ def simulate_batch(
         _tol(rtol, "rtol"),
         _tol(atol, "atol"),
         _count(max_steps, "max_steps"),
+        _progress(progress, "simulate_batch"),
     )
     return _wrap(d, tt)
 
@@ -334,14 +387,16 @@ def prescribe_batch(
     rtol: float = 1e-6,
     atol: float = 1e-8,
     max_steps: Optional[int] = None,
+    progress: Progress = None,
 ) -> BatchResult:
     """Prescribed motions of ``N`` trajectories over the same times ``t`` (s), in parallel.
 
     Give joint angles ``qa`` and ``qs`` (rad), each ``(N, T)`` or ``(T,)``, or foot Euler angles
     ``euler`` ``(N, T, 3)`` or ``(T, 3)`` (rad, XYZ anatomical; inverse kinematics point by
     point, as :func:`ankle.prescribe`). ``excitation``, ``variants``, ``n``, ``threads``,
-    ``method``, ``rtol``, ``atol``, ``max_steps`` as in :func:`simulate_batch`. The columns add
-    the required joint torques and moments (``required_torque_*``, ``required_moment_*``, N·m).
+    ``method``, ``rtol``, ``atol``, ``max_steps``, ``progress`` as in :func:`simulate_batch`.
+    The columns add the required joint torques and moments (``required_torque_*``,
+    ``required_moment_*``, N·m).
     Each trajectory equals :func:`ankle.prescribe` on the same inputs bit for bit.
 
     >>> m = ankle.Model.default(); t = np.linspace(0, 1, 51)
@@ -369,5 +424,6 @@ def prescribe_batch(
         _tol(rtol, "rtol"),
         _tol(atol, "atol"),
         _count(max_steps, "max_steps"),
+        _progress(progress, "prescribe_batch"),
     )
     return _wrap(d, tt)

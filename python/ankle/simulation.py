@@ -1,4 +1,7 @@
-"""Forward and prescribed-motion simulation with NumPy arrays in and out."""
+"""Forward and prescribed-motion simulation with NumPy arrays in and out.
+
+A run computes without the GIL; Ctrl-C stops it within 0.1 s (``KeyboardInterrupt``).
+"""
 
 from __future__ import annotations
 
@@ -181,11 +184,13 @@ def prescribe(
         raise InputError("input `qa, qs`: give qa and qs (rad) or euler")
     else:
         qa_arr, qs_arr = qa, qs
+    qa_f, qs_f = _f64(qa_arr, 1, "qa"), _f64(qs_arr, 1, "qs")
+    assert qa_f is not None and qs_f is not None
     cols, data, stats, final = _ankle._prescribe(
         model,
         tt,
-        _f64(qa_arr, 1, "qa"),
-        _f64(qs_arr, 1, "qs"),
+        qa_f,
+        qs_f,
         _f64(excitation, 2, "excitation"),
         method,
         float(rtol),

@@ -205,16 +205,21 @@ pub fn to_csv(columns: &[String], data: &[f64]) -> String {
     let head: Vec<String> = columns.iter().map(|c| quote(c)).collect();
     s.push_str(&head.join(","));
     s.push('\n');
-    for row in data.chunks(w) {
+    push_rows(&mut s, data, w, ',');
+    s
+}
+
+/// Append `data`'s rows (`width` values each), `separator` between values, one line a row.
+pub fn push_rows(s: &mut String, data: &[f64], width: usize, separator: char) {
+    for row in data.chunks(width) {
         for (i, v) in row.iter().enumerate() {
             if i > 0 {
-                s.push(',');
+                s.push(separator);
             }
             s.push_str(&fmt_num(*v));
         }
         s.push('\n');
     }
-    s
 }
 
 #[cfg(test)]

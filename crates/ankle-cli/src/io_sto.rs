@@ -2,7 +2,7 @@
 //! (`inDegrees=yes|no`, `nRows=`, `nColumns=`, …), then a line of column labels (`time` first)
 //! and rows of numbers separated by tabs or spaces.
 
-use crate::io_csv::{fmt_num, is_skippable, numeric_row, Table};
+use crate::io_csv::{is_skippable, numeric_row, push_rows, Table};
 
 /// Parse a Storage file.
 pub fn parse_sto(text: &str, source: &str) -> Result<Table, String> {
@@ -103,15 +103,7 @@ pub fn to_sto(name: &str, columns: &[String], data: &[f64]) -> String {
     s.push_str("endheader\n");
     s.push_str(&columns.join("\t"));
     s.push('\n');
-    for row in data.chunks(w) {
-        for (i, v) in row.iter().enumerate() {
-            if i > 0 {
-                s.push('\t');
-            }
-            s.push_str(&fmt_num(*v));
-        }
-        s.push('\n');
-    }
+    push_rows(&mut s, data, w, '\t');
     s
 }
 

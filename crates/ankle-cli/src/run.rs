@@ -126,6 +126,7 @@ fn run_inner(model: &Model, job: &Job, rec: &mut Record) -> Result<Vec<f64>, Str
             ..Options::default()
         },
         initial,
+        ..SimulationOptions::default()
     };
     let result = match &tr.motion {
         None => simulate(model, &tr.inputs, &t_out, &options),

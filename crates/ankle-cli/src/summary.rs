@@ -133,30 +133,6 @@ impl Record {
     }
 }
 
-const STAT_NAMES: [&str; 8] = [
-    "steps",
-    "accepted",
-    "rejected",
-    "rhs_evals",
-    "jacobian_evals",
-    "lu_decompositions",
-    "newton_iterations",
-    "newton_failures",
-];
-
-fn stat_values(s: &Stats) -> [usize; 8] {
-    [
-        s.steps,
-        s.accepted,
-        s.rejected,
-        s.rhs_evals,
-        s.jacobian_evals,
-        s.lu_decompositions,
-        s.newton_iterations,
-        s.newton_failures,
-    ]
-}
-
 /// The per-trajectory line of `--json` and the entries of `summary.json`.
 pub fn record_json(model: &Model, r: &Record, with_peaks: bool) -> Value {
     let mut v = json!({
@@ -172,9 +148,9 @@ pub fn record_json(model: &Model, r: &Record, with_peaks: bool) -> Value {
         "warnings": r.warnings,
     });
     if let Some(s) = &r.stats {
-        let m: serde_json::Map<String, Value> = STAT_NAMES
+        let m: serde_json::Map<String, Value> = Stats::NAMES
             .iter()
-            .zip(stat_values(s))
+            .zip(s.counts())
             .map(|(k, v)| (k.to_string(), json!(v)))
             .collect();
         v["stats"] = Value::Object(m);
@@ -233,7 +209,7 @@ pub fn to_csv(model: &Model, records: &[Record]) -> String {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    head.extend(STAT_NAMES.iter().map(|s| s.to_string()));
+    head.extend(Stats::NAMES.iter().map(|s| s.to_string()));
     head.push("ik_residual_deg".into());
     for a in ["x", "y", "z"] {
         head.push(format!("peak_element_moment_{a}"));
@@ -267,8 +243,8 @@ pub fn to_csv(model: &Model, records: &[Record]) -> String {
             opt(r.wall_time_s),
         ];
         match &r.stats {
-            Some(st) => row.extend(stat_values(st).iter().map(|v| v.to_string())),
-            None => row.extend(std::iter::repeat_n(String::new(), STAT_NAMES.len())),
+            Some(st) => row.extend(st.counts().iter().map(|v| v.to_string())),
+            None => row.extend(std::iter::repeat_n(String::new(), Stats::NAMES.len())),
         }
         row.push(opt(r.ik_residual_deg));
         let n_peaks = 6 + model.ligaments.len() + model.muscles.len();

@@ -63,6 +63,7 @@ fn bench_second(c: &mut Criterion) {
                     ..Options::default()
                 },
                 initial: InitialState::Equilibrium { q: Some(*q0) },
+                ..SimulationOptions::default()
             };
             g.bench_function(format!("{name}/{method}/atol{atol:e}"), |b| {
                 b.iter(|| black_box(simulate(&m, inputs, &t, &o).unwrap()))

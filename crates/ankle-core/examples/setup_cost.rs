@@ -22,6 +22,7 @@ fn main() {
         initial: InitialState::Equilibrium {
             q: Some([0.0, 0.0]),
         },
+        ..SimulationOptions::default()
     };
     let full: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();
     let tiny = vec![0.0];

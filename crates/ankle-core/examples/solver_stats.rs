@@ -26,6 +26,7 @@ fn main() {
                     ..Default::default()
                 },
                 initial: InitialState::Equilibrium { q: Some(q0) },
+                ..SimulationOptions::default()
             };
             let t0 = std::time::Instant::now();
             let r = simulate(&m, &inp, &t, &o).unwrap();

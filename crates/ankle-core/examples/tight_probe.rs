@@ -31,6 +31,7 @@ fn main() {
             initial: InitialState::Equilibrium {
                 q: Some([0.0, 0.0]),
             },
+            ..SimulationOptions::default()
         };
         simulate(&m, &inputs, &t, &o).unwrap()
     };

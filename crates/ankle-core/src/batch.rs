@@ -4,20 +4,22 @@
 //! parallel (rayon), each writing its rows into its own slice of one `[n, rows × width]`
 //! buffer; a failing or panicking trajectory becomes that trajectory's error (its slice
 //! NaN-filled) and the others complete. [`ForwardBatch`] and [`PrescribedBatch`] are the two
-//! kinds of trajectory, with per-trajectory model [`Variant`]s.
+//! kinds of trajectory ([`BatchJob`]s), with per-trajectory model [`Variant`]s.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
-use crate::error::{AnkleError, Result};
+use crate::error::{AnkleError, IntegrationFailure, Result};
 use crate::inputs::Inputs;
 use crate::integrate::Stats;
 use crate::kinematics::inverse_kinematics;
 use crate::model::Model;
 use crate::output::{column_count, Mode};
 use crate::simulate::{
-    prescribe, simulate, simulate_into, InitialState, Motion, SimulationOptions, SimulationResult,
+    prescribe_into, simulate, simulate_into, CancelFlag, InitialState, Motion, SimulationOptions,
+    SimulationResult,
 };
 use crate::variants::{apply_variants, Variant};
 
@@ -37,14 +39,24 @@ pub fn simulate_batch(
             .map(|inp| simulate(model, inp, t_out, options))
             .collect::<Vec<_>>()
     };
+    in_pool(threads, usize::MAX, run)
+}
+
+/// Run `job` on rayon's global pool (`threads = None`: all cores) or on a local pool of
+/// `threads` threads, at most `max_useful` (more would only idle).
+fn in_pool<T: Send>(
+    threads: Option<usize>,
+    max_useful: usize,
+    job: impl FnOnce() -> T + Send,
+) -> Result<T> {
     match threads {
-        None => Ok(run()),
+        None => Ok(job()),
         Some(0) => Err(AnkleError::input("threads", "must be at least 1")),
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
+        Some(k) => rayon::ThreadPoolBuilder::new()
+            .num_threads(k.min(max_useful))
             .build()
             .map_err(|e| AnkleError::input("threads", e.to_string()))
-            .map(|pool| pool.install(run)),
+            .map(|pool| pool.install(job)),
     }
 }
 
@@ -55,6 +67,8 @@ pub enum TrajectoryError {
     Failed(AnkleError),
     /// The computation panicked (a bug); the message of the panic.
     Panicked(String),
+    /// The batch was cancelled ([`BatchProgress::cancel`]) before this trajectory finished.
+    Cancelled,
 }
 
 impl std::fmt::Display for TrajectoryError {
@@ -62,12 +76,51 @@ impl std::fmt::Display for TrajectoryError {
         match self {
             Self::Failed(e) => write!(f, "{e}"),
             Self::Panicked(m) => write!(f, "internal error (panic): {m}"),
+            Self::Cancelled => write!(f, "not finished: the batch was cancelled"),
         }
     }
 }
 
 /// Solver statistics and final state of one trajectory, or why it failed.
 pub type Outcome = std::result::Result<(Stats, Vec<f64>), TrajectoryError>;
+
+/// Progress and cancellation of a running batch, shared with the threads that watch it.
+#[derive(Debug)]
+pub struct BatchProgress {
+    finished: AtomicUsize,
+    cancel: CancelFlag,
+}
+
+impl Default for BatchProgress {
+    fn default() -> Self {
+        Self {
+            finished: AtomicUsize::new(0),
+            cancel: CancelFlag::new(),
+        }
+    }
+}
+
+impl BatchProgress {
+    /// Trajectories finished so far, successful or not (cancelled ones do not count).
+    pub fn finished(&self) -> usize {
+        self.finished.load(Ordering::Relaxed)
+    }
+
+    /// Trajectories not started yet will not run, and running ones stop at their next step
+    /// if they were given [`Self::flag`] (as [`BatchJob`]s are).
+    pub fn cancel(&self) {
+        self.cancel.cancel();
+    }
+
+    pub fn is_cancelled(&self) -> bool {
+        self.cancel.is_cancelled()
+    }
+
+    /// The flag to put in a trajectory's [`SimulationOptions::cancel`].
+    pub fn flag(&self) -> &CancelFlag {
+        &self.cancel
+    }
+}
 
 /// Run `n` trajectories in parallel. `run(i, slice)` fills trajectory `i`'s slice
 /// (`data[i * stride .. (i + 1) * stride]`). An error or a panic in one trajectory NaN-fills
@@ -79,6 +132,23 @@ pub fn run_batch_into<F>(
     stride: usize,
     data: &mut [f64],
     threads: Option<usize>,
+    run: F,
+) -> Result<Vec<Outcome>>
+where
+    F: Fn(usize, &mut [f64]) -> Result<(Stats, Vec<f64>)> + Sync,
+{
+    run_batch_watched(n, stride, data, threads, &BatchProgress::default(), run)
+}
+
+/// As [`run_batch_into`], counting finished trajectories in `progress` and skipping those not
+/// started once it is cancelled (their outcome [`TrajectoryError::Cancelled`], their slice NaN,
+/// as for a running one that `run` stopped with [`IntegrationFailure::Cancelled`]).
+pub fn run_batch_watched<F>(
+    n: usize,
+    stride: usize,
+    data: &mut [f64],
+    threads: Option<usize>,
+    progress: &BatchProgress,
     run: F,
 ) -> Result<Vec<Outcome>>
 where
@@ -97,15 +167,24 @@ where
         return Err(AnkleError::input("output buffer", "rows have no values"));
     }
     let run = &run;
-    let mut job = move || {
+    let job = move || {
         data.par_chunks_mut(stride)
             .enumerate()
             .map(|(i, slice)| {
-                let r = catch_unwind(AssertUnwindSafe(|| run(i, &mut *slice)));
-                let outcome = match r {
-                    Ok(Ok(v)) => Ok(v),
-                    Ok(Err(e)) => Err(TrajectoryError::Failed(e)),
-                    Err(payload) => Err(TrajectoryError::Panicked(panic_message(&*payload))),
+                let outcome = if progress.is_cancelled() {
+                    Err(TrajectoryError::Cancelled)
+                } else {
+                    let r = catch_unwind(AssertUnwindSafe(|| run(i, &mut *slice)));
+                    progress.finished.fetch_add(1, Ordering::Relaxed);
+                    match r {
+                        Ok(Ok(v)) => Ok(v),
+                        Ok(Err(AnkleError::Integration {
+                            reason: IntegrationFailure::Cancelled,
+                            ..
+                        })) if progress.is_cancelled() => Err(TrajectoryError::Cancelled),
+                        Ok(Err(e)) => Err(TrajectoryError::Failed(e)),
+                        Err(payload) => Err(TrajectoryError::Panicked(panic_message(&*payload))),
+                    }
                 };
                 if outcome.is_err() {
                     slice.fill(f64::NAN);
@@ -114,16 +193,7 @@ where
             })
             .collect::<Vec<_>>()
     };
-    match threads {
-        None => Ok(job()),
-        Some(0) => Err(AnkleError::input("threads", "must be at least 1")),
-        // More threads than trajectories would only idle.
-        Some(k) => rayon::ThreadPoolBuilder::new()
-            .num_threads(k.min(n))
-            .build()
-            .map_err(|e| AnkleError::input("threads", e.to_string()))
-            .map(|pool| pool.install(job)),
-    }
+    in_pool(threads, n, job)
 }
 
 fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
@@ -156,6 +226,43 @@ impl<'a> Table<'a> {
     }
 }
 
+/// A batch of trajectories sharing a model and output times, run by [`BatchJob::run`]:
+/// trajectory `i` writes `n_times × column_count(model, mode)` values.
+pub trait BatchJob: Sync {
+    /// The model every trajectory starts from (before its variants).
+    fn model(&self) -> &Model;
+    /// Which columns a row has.
+    fn mode(&self) -> Mode;
+    /// Output times per trajectory.
+    fn n_times(&self) -> usize;
+    /// Trajectory `i` into `out` (`stride()` values), stopping at its next step once `cancel`
+    /// is raised.
+    fn run_one(&self, i: usize, out: &mut [f64], cancel: &CancelFlag) -> Result<(Stats, Vec<f64>)>;
+
+    /// Values per trajectory in the output buffer (`times × columns`).
+    fn stride(&self) -> usize {
+        self.n_times() * column_count(self.model(), self.mode())
+    }
+
+    /// Every trajectory into `data` (`n × stride()`); see [`run_batch_into`].
+    fn run(&self, n: usize, threads: Option<usize>, data: &mut [f64]) -> Result<Vec<Outcome>> {
+        self.run_watched(n, threads, &BatchProgress::default(), data)
+    }
+
+    /// As [`BatchJob::run`], reporting to and cancelled by `progress`; see [`run_batch_watched`].
+    fn run_watched(
+        &self,
+        n: usize,
+        threads: Option<usize>,
+        progress: &BatchProgress,
+        data: &mut [f64],
+    ) -> Result<Vec<Outcome>> {
+        run_batch_watched(n, self.stride(), data, threads, progress, |i, out| {
+            self.run_one(i, out, progress.flag())
+        })
+    }
+}
+
 fn model_of<'m>(
     model: &'m Model,
     variants: &[Variant],
@@ -184,15 +291,20 @@ pub struct ForwardBatch<'a> {
     pub options: SimulationOptions,
 }
 
-impl ForwardBatch<'_> {
-    /// Values per trajectory in the output buffer (`times × columns`).
-    pub fn stride(&self) -> usize {
-        self.times.len() * column_count(self.model, Mode::Forward)
+impl BatchJob for ForwardBatch<'_> {
+    fn model(&self) -> &Model {
+        self.model
+    }
+    fn mode(&self) -> Mode {
+        Mode::Forward
+    }
+    fn n_times(&self) -> usize {
+        self.times.len()
     }
 
     /// Trajectory `i` into `out` (`times × columns`), exactly as [`crate::simulate::simulate`]
     /// with the same inputs would compute it.
-    pub fn run_one(&self, i: usize, out: &mut [f64]) -> Result<(Stats, Vec<f64>)> {
+    fn run_one(&self, i: usize, out: &mut [f64], cancel: &CancelFlag) -> Result<(Stats, Vec<f64>)> {
         let mut owned = None;
         let model = model_of(self.model, self.variants, i, &mut owned)?;
         let inputs = Inputs {
@@ -208,16 +320,10 @@ impl ForwardBatch<'_> {
         let q = self.q0.get(i).map(|q| [q[0], q[1]]).unwrap_or([0.0, 0.0]);
         let options = SimulationOptions {
             initial: InitialState::Equilibrium { q: Some(q) },
+            cancel: cancel.clone(),
             ..self.options.clone()
         };
         simulate_into(model, &inputs, self.times, &options, out)
-    }
-
-    /// Every trajectory into `data` (`n × stride()`); see [`run_batch_into`].
-    pub fn run(&self, n: usize, threads: Option<usize>, data: &mut [f64]) -> Result<Vec<Outcome>> {
-        run_batch_into(n, self.stride(), data, threads, |i, out| {
-            self.run_one(i, out)
-        })
     }
 }
 
@@ -236,13 +342,19 @@ pub struct PrescribedBatch<'a> {
     pub options: SimulationOptions,
 }
 
-impl PrescribedBatch<'_> {
-    pub fn stride(&self) -> usize {
-        self.times.len() * column_count(self.model, Mode::Prescribed)
+impl BatchJob for PrescribedBatch<'_> {
+    fn model(&self) -> &Model {
+        self.model
+    }
+    fn mode(&self) -> Mode {
+        Mode::Prescribed
+    }
+    fn n_times(&self) -> usize {
+        self.times.len()
     }
 
     /// Trajectory `i` into `out`, exactly as [`crate::simulate::prescribe`] computes it.
-    pub fn run_one(&self, i: usize, out: &mut [f64]) -> Result<(Stats, Vec<f64>)> {
+    fn run_one(&self, i: usize, out: &mut [f64], cancel: &CancelFlag) -> Result<(Stats, Vec<f64>)> {
         let mut owned = None;
         let model = model_of(self.model, self.variants, i, &mut owned)?;
         let (qa, qs) = match (self.qa.get(i), self.qs.get(i), self.euler.get(i)) {
@@ -286,17 +398,10 @@ impl PrescribedBatch<'_> {
                 .unwrap_or_default(),
             moment: vec![],
         };
-        let r = prescribe(model, &motion, &inputs, self.times, &self.options)?;
-        if r.data.len() != out.len() {
-            return Err(AnkleError::input("output buffer", "has the wrong size"));
-        }
-        out.copy_from_slice(&r.data);
-        Ok((r.stats, r.final_state))
-    }
-
-    pub fn run(&self, n: usize, threads: Option<usize>, data: &mut [f64]) -> Result<Vec<Outcome>> {
-        run_batch_into(n, self.stride(), data, threads, |i, out| {
-            self.run_one(i, out)
-        })
+        let options = SimulationOptions {
+            cancel: cancel.clone(),
+            ..self.options.clone()
+        };
+        prescribe_into(model, &motion, &inputs, self.times, &options, out)
     }
 }

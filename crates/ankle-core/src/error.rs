@@ -35,6 +35,8 @@ pub enum IntegrationFailure {
     NonFiniteState,
     TooManySteps,
     SingularMatrix,
+    /// Stopped from outside ([`crate::simulate::CancelFlag`]), e.g. by Ctrl-C.
+    Cancelled,
 }
 
 impl fmt::Display for IntegrationFailure {
@@ -45,6 +47,7 @@ impl fmt::Display for IntegrationFailure {
             Self::NonFiniteState => "non-finite value in the state or its derivative",
             Self::TooManySteps => "maximum number of steps reached",
             Self::SingularMatrix => "singular iteration matrix",
+            Self::Cancelled => "cancelled",
         };
         f.write_str(s)
     }

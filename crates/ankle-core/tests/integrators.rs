@@ -336,6 +336,60 @@ fn van_der_pol_stiff_dopri5_needs_far_more_steps() {
     }
 }
 
+/// The oscillator that asks to stop once it has made `stop_after` right-hand-side calls.
+struct Interrupted {
+    calls: usize,
+    stop_after: usize,
+}
+
+impl OdeSystem for Interrupted {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.calls += 1;
+        Oscillator.rhs(t, y, dy);
+    }
+    fn cancelled(&self) -> bool {
+        self.calls >= self.stop_after
+    }
+}
+
+#[test]
+fn a_cancelled_system_stops_at_its_next_step_with_the_last_accepted_state() {
+    for method in METHODS {
+        let mut sys = Interrupted {
+            calls: 0,
+            stop_after: 60,
+        };
+        let t_out = linspace(0.0, 100.0, 11);
+        let (res, seen) = run(
+            method,
+            &mut sys,
+            0.0,
+            &[1.0, 0.0],
+            &t_out,
+            &[],
+            &opts(1e-8, 1e-8),
+        );
+        match res {
+            Err(AnkleError::Integration {
+                reason: IntegrationFailure::Cancelled,
+                time,
+                state,
+            }) => {
+                assert!(time > 0.0 && time < 100.0, "{method}: stopped at {time}");
+                // A state of the exact solution (cos t, −sin t), to the tolerance.
+                assert!((state[0] - time.cos()).abs() < 1e-5, "{method}: {state:?}");
+                assert!(seen.len() < t_out.len());
+            }
+            other => panic!("{method}: expected Cancelled, got {other:?}"),
+        }
+        // One step's evaluations at most after the request: the check precedes every step.
+        assert!(sys.calls < 60 + 40, "{method}: {} calls", sys.calls);
+    }
+}
+
 #[test]
 fn robertson_matches_reference_and_conserves_mass() {
     // t = 40 from the classic CVODE example; the others from the IVP test-set reference run.

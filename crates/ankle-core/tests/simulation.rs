@@ -5,10 +5,11 @@ mod common;
 use ankle_core::inputs::Inputs;
 use ankle_core::integrate::{Method, Options};
 use ankle_core::simulate::{
-    equilibrium_angles, prescribe, rest_state, simulate, InitialState, Motion, SimulationOptions,
+    equilibrium_angles, prescribe, rest_state, simulate, CancelFlag, InitialState, Motion,
+    SimulationOptions,
 };
 use ankle_core::system::{AnkleSystem, StateLayout};
-use ankle_core::Model;
+use ankle_core::{AnkleError, IntegrationFailure, Model};
 use common::*;
 
 fn opts(method: Method, rtol: f64, atol: f64, initial: InitialState) -> SimulationOptions {
@@ -20,6 +21,7 @@ fn opts(method: Method, rtol: f64, atol: f64, initial: InitialState) -> Simulati
             ..Options::default()
         },
         initial,
+        ..SimulationOptions::default()
     }
 }
 
@@ -647,5 +649,44 @@ proptest::proptest! {
         let mut after = vec![0.0; x.len()];
         sys.rhs(0.1, &x, &mut after);
         proptest::prop_assert_eq!(bits(&after), bits(&before));
+    }
+}
+
+#[test]
+fn a_raised_cancel_flag_stops_forward_and_prescribed_runs() {
+    let m = Model::default_model();
+    let t = times(1.0, 11);
+    let inputs = Inputs::constant(&ta_excitation(&m, 0.5), [0.0; 3]);
+    let motion = Motion {
+        times: t.clone(),
+        qa: t.iter().map(|s| 0.2 * s).collect(),
+        qs: vec![0.0; t.len()],
+    };
+    for method in [Method::Rk45, Method::Implicit] {
+        let cancel = CancelFlag::new();
+        let o = SimulationOptions {
+            cancel: cancel.clone(),
+            ..opts(method, 1e-6, 1e-8, InitialState::Equilibrium { q: None })
+        };
+        assert!(
+            simulate(&m, &inputs, &t, &o).is_ok(),
+            "an unraised flag changes nothing"
+        );
+        cancel.cancel();
+        let forward = simulate(&m, &inputs, &t, &o).unwrap_err();
+        let prescribed = prescribe(&m, &motion, &inputs, &t, &o).unwrap_err();
+        for e in [forward, prescribed] {
+            assert!(
+                matches!(
+                    e,
+                    AnkleError::Integration {
+                        reason: IntegrationFailure::Cancelled,
+                        time: 0.0,
+                        ..
+                    }
+                ),
+                "{method}: {e:?}"
+            );
+        }
     }
 }

@@ -6,18 +6,20 @@
 use std::time::Instant;
 
 use ankle_core::inputs::Inputs;
-use ankle_core::integrate::{Method, Options};
-use ankle_core::output::{columns, Mode};
+use ankle_core::integrate::{Method, Options, Stats};
+use ankle_core::output::columns;
 use ankle_core::simulate::{InitialState, SimulationOptions};
 use ankle_core::system::StateLayout;
 use ankle_core::variants::{
-    check_variants, ForwardBatch, Outcome, PrescribedBatch, Table, TrajectoryError, Variant,
+    check_variants, run_batch_watched, BatchJob, BatchProgress, ForwardBatch, Outcome,
+    PrescribedBatch, Table, TrajectoryError, Variant,
 };
 use ankle_core::{AnkleError, Model};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::poll::{poll, run_polled};
 use crate::{to_py, PyModel};
 
 /// Status codes of `BatchResult.status`.
@@ -236,6 +238,25 @@ fn count(n: Option<usize>, sources: &[(&str, Option<usize>)]) -> Res<usize> {
     })
 }
 
+/// [`count`] over `sources` and the variants' factor arrays (a shared factor has no axis).
+fn count_with_variants(
+    n: Option<usize>,
+    sources: Vec<(&str, Option<usize>)>,
+    raw: &[(Variant, bool)],
+) -> Res<usize> {
+    let names: Vec<String> = raw
+        .iter()
+        .map(|(v, _)| format!("variants[\"{}\"]", v.path))
+        .collect();
+    let mut all = sources;
+    let variant_sources = raw
+        .iter()
+        .zip(&names)
+        .map(|((v, shared), name)| (name.as_str(), (!shared).then_some(v.factors.len())));
+    all.extend(variant_sources);
+    count(n, &all)
+}
+
 fn finish_variants(model: &Model, raw: Vec<(Variant, bool)>, n: usize) -> Res<Vec<Variant>> {
     let v: Vec<Variant> = raw
         .into_iter()
@@ -275,6 +296,7 @@ fn sim_options(
         initial: InitialState::Equilibrium {
             q: Some([0.0, 0.0]),
         },
+        ..SimulationOptions::default()
     })
 }
 
@@ -292,6 +314,8 @@ fn status_of(o: &Outcome) -> i8 {
     match o {
         Ok(_) => OK,
         Err(TrajectoryError::Panicked(_)) => PANIC,
+        // Not reached: a cancelled batch raises instead of returning.
+        Err(TrajectoryError::Cancelled) => INVALID,
         Err(TrajectoryError::Failed(e)) => match e {
             AnkleError::Integration { .. } => INTEGRATION,
             AnkleError::Numerical { .. } => NUMERICAL,
@@ -300,17 +324,43 @@ fn status_of(o: &Outcome) -> i8 {
     }
 }
 
-/// Package a finished batch for Python: the data as `[n, T, C]` (no copy), status, errors,
-/// per-trajectory stats and final states.
-fn result<'py>(
+/// Run `job`'s `n` trajectories on worker threads without the GIL, while this thread calls
+/// `progress` and checks for Ctrl-C ([`run_polled`]); an exception there (KeyboardInterrupt,
+/// or the callback's own) cancels the batch (running trajectories stop at their next step)
+/// and is raised. Then package the batch for Python: the data as `[n, T, C]` (no copy),
+/// status, errors, per-trajectory stats and final states.
+fn run_job<'py, J: BatchJob>(
     py: Python<'py>,
-    cols: Vec<String>,
-    data: Vec<f64>,
+    job: &J,
     n: usize,
-    n_times: usize,
-    n_states: usize,
-    outcomes: Vec<Outcome>,
+    threads: Option<usize>,
+    progress: Option<Bound<'py, PyAny>>,
+    panic_at: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let stride = job.stride();
+    let progress = progress.map(Bound::unbind);
+    poll(py, progress.as_ref(), 0, n)?;
+    let watch = BatchProgress::default();
+    let (data, run) = run_polled(
+        py,
+        progress.as_ref(),
+        n,
+        || watch.finished(),
+        || watch.cancel(),
+        || {
+            let mut data = vec![0.0; n * stride];
+            let run = run_batch_watched(n, stride, &mut data, threads, &watch, |i, out| {
+                maybe_panic(panic_at, i);
+                job.run_one(i, out, watch.flag())
+            });
+            (data, run)
+        },
+    )?;
+    let outcomes = run.map_err(|e| to_py(py, e))?;
+    poll(py, progress.as_ref(), watch.finished(), n)?;
+    let (m, n_times) = (job.model(), job.n_times());
+    let n_states = StateLayout::of(m).dim();
+    let cols = columns(m, job.mode());
     let width = cols.len();
     let d = PyDict::new(py);
     d.set_item("columns", cols)?;
@@ -322,32 +372,12 @@ fn result<'py>(
     d.set_item("status", PyArray1::from_vec(py, status))?;
     let errors = PyDict::new(py);
     let mut finals = vec![f64::NAN; n * n_states];
-    let names = [
-        "steps",
-        "accepted",
-        "rejected",
-        "rhs_evals",
-        "jacobian_evals",
-        "lu_decompositions",
-        "newton_iterations",
-        "newton_failures",
-    ];
-    let mut stats = vec![vec![0i64; n]; names.len()];
+    let mut stats = vec![vec![0i64; n]; Stats::NAMES.len()];
     for (i, o) in outcomes.iter().enumerate() {
         match o {
             Ok((s, fin)) => {
-                let vals = [
-                    s.steps,
-                    s.accepted,
-                    s.rejected,
-                    s.rhs_evals,
-                    s.jacobian_evals,
-                    s.lu_decompositions,
-                    s.newton_iterations,
-                    s.newton_failures,
-                ];
-                for (k, v) in vals.iter().enumerate() {
-                    stats[k][i] = *v as i64;
+                for (k, v) in s.counts().into_iter().enumerate() {
+                    stats[k][i] = v as i64;
                 }
                 if fin.len() == n_states {
                     finals[i * n_states..(i + 1) * n_states].copy_from_slice(fin);
@@ -358,7 +388,7 @@ fn result<'py>(
     }
     d.set_item("errors", errors)?;
     let sd = PyDict::new(py);
-    for (name, v) in names.iter().zip(stats) {
+    for (name, v) in Stats::NAMES.iter().zip(stats) {
         sd.set_item(*name, PyArray1::from_vec(py, v))?;
     }
     d.set_item("stats", sd)?;
@@ -377,7 +407,7 @@ fn maybe_panic(panic_at: Option<usize>, i: usize) {
 
 /// Forward runs in parallel; see `ankle.simulate_batch` for the documented wrapper.
 #[pyfunction]
-#[pyo3(signature = (model, t, excitation=None, moment=None, q0=None, variants=None, n=None, threads=None, method="implicit", rtol=1e-6, atol=1e-8, max_steps=None, _panic_at=None))]
+#[pyo3(signature = (model, t, excitation=None, moment=None, q0=None, variants=None, n=None, threads=None, method="implicit", rtol=1e-6, atol=1e-8, max_steps=None, progress=None, _panic_at=None))]
 #[allow(clippy::too_many_arguments)]
 fn _simulate_batch<'py>(
     py: Python<'py>,
@@ -393,6 +423,7 @@ fn _simulate_batch<'py>(
     rtol: f64,
     atol: f64,
     max_steps: Option<usize>,
+    progress: Option<Bound<'py, PyAny>>,
     _panic_at: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = &model.inner;
@@ -410,19 +441,12 @@ fn _simulate_batch<'py>(
         )?;
         let mom = read("moment", moment, &[nt, 3], "(T, 3)", None)?;
         let q0 = read("q0", q0, &[2], "(2,)", None)?;
-        let mut sources = vec![
+        let sources = vec![
             ("excitation", exc.as_ref().and_then(|a| a.per_trajectory)),
             ("moment", mom.as_ref().and_then(|a| a.per_trajectory)),
             ("q0", q0.as_ref().and_then(|a| a.per_trajectory)),
         ];
-        let names: Vec<String> = raw_variants
-            .iter()
-            .map(|(v, _)| format!("variants[\"{}\"]", v.path))
-            .collect();
-        for ((v, shared), name) in raw_variants.iter().zip(&names) {
-            sources.push((name.as_str(), (!shared).then_some(v.factors.len())));
-        }
-        let n = count(n, &sources)?;
+        let n = count_with_variants(n, sources, &raw_variants)?;
         let variants = finish_variants(m, raw_variants.clone(), n)?;
         let opts = sim_options(method, rtol, atol, max_steps)?;
         check_threads(threads)?;
@@ -438,32 +462,12 @@ fn _simulate_batch<'py>(
         q0: table(&q0),
         options: opts,
     };
-    let stride = job.stride();
-    let (data, outcomes) = py
-        .detach(|| {
-            let mut data = vec![0.0; n * stride];
-            ankle_core::variants::run_batch_into(n, stride, &mut data, threads, |i, out| {
-                maybe_panic(_panic_at, i);
-                job.run_one(i, out)
-            })
-            .map(|o| (data, o))
-        })
-        .map_err(|e| to_py(py, e))?;
-    let n_states = StateLayout::of(m).dim();
-    result(
-        py,
-        columns(m, Mode::Forward),
-        data,
-        n,
-        t.len(),
-        n_states,
-        outcomes,
-    )
+    run_job(py, &job, n, threads, progress, _panic_at)
 }
 
 /// Prescribed-motion runs in parallel; see `ankle.prescribe_batch`.
 #[pyfunction]
-#[pyo3(signature = (model, t, qa=None, qs=None, euler=None, excitation=None, variants=None, n=None, threads=None, method="implicit", rtol=1e-6, atol=1e-8, max_steps=None, _panic_at=None))]
+#[pyo3(signature = (model, t, qa=None, qs=None, euler=None, excitation=None, variants=None, n=None, threads=None, method="implicit", rtol=1e-6, atol=1e-8, max_steps=None, progress=None, _panic_at=None))]
 #[allow(clippy::too_many_arguments)]
 fn _prescribe_batch<'py>(
     py: Python<'py>,
@@ -480,6 +484,7 @@ fn _prescribe_batch<'py>(
     rtol: f64,
     atol: f64,
     max_steps: Option<usize>,
+    progress: Option<Bound<'py, PyAny>>,
     _panic_at: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = &model.inner;
@@ -508,20 +513,13 @@ fn _prescribe_batch<'py>(
             "(T, n_muscles)",
             Some((0.0, 1.0)),
         )?;
-        let mut sources = vec![
+        let sources = vec![
             ("qa", qa.as_ref().and_then(|a| a.per_trajectory)),
             ("qs", qs.as_ref().and_then(|a| a.per_trajectory)),
             ("euler", eu.as_ref().and_then(|a| a.per_trajectory)),
             ("excitation", exc.as_ref().and_then(|a| a.per_trajectory)),
         ];
-        let names: Vec<String> = raw_variants
-            .iter()
-            .map(|(v, _)| format!("variants[\"{}\"]", v.path))
-            .collect();
-        for ((v, shared), name) in raw_variants.iter().zip(&names) {
-            sources.push((name.as_str(), (!shared).then_some(v.factors.len())));
-        }
-        let n = count(n, &sources)?;
+        let n = count_with_variants(n, sources, &raw_variants)?;
         let variants = finish_variants(m, raw_variants.clone(), n)?;
         let opts = sim_options(method, rtol, atol, max_steps)?;
         check_threads(threads)?;
@@ -538,27 +536,7 @@ fn _prescribe_batch<'py>(
         excitation: table(&exc),
         options: opts,
     };
-    let stride = job.stride();
-    let (data, outcomes) = py
-        .detach(|| {
-            let mut data = vec![0.0; n * stride];
-            ankle_core::variants::run_batch_into(n, stride, &mut data, threads, |i, out| {
-                maybe_panic(_panic_at, i);
-                job.run_one(i, out)
-            })
-            .map(|o| (data, o))
-        })
-        .map_err(|e| to_py(py, e))?;
-    let n_states = StateLayout::of(m).dim();
-    result(
-        py,
-        columns(m, Mode::Prescribed),
-        data,
-        n,
-        t.len(),
-        n_states,
-        outcomes,
-    )
+    run_job(py, &job, n, threads, progress, _panic_at)
 }
 
 /// Benchmark helper: wall time (s) of the same forward batch run by the Rust core alone

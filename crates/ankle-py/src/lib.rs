@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 
 mod batch;
 mod curves;
+mod poll;
 mod reproduce;
 mod sim;
 

@@ -2,24 +2,22 @@
 
 use ankle_core::inputs::Inputs;
 use ankle_core::integrate::{Method, Options, Stats};
-use ankle_core::simulate::{self, InitialState, Motion, SimulationOptions, SimulationResult};
+use ankle_core::simulate::{
+    self, CancelFlag, InitialState, Motion, SimulationOptions, SimulationResult,
+};
 use ankle_core::AnkleError;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::poll::run_polled;
 use crate::{to_py, PyModel};
 
 fn stats_dict<'py>(py: Python<'py>, s: &Stats) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("steps", s.steps)?;
-    d.set_item("accepted", s.accepted)?;
-    d.set_item("rejected", s.rejected)?;
-    d.set_item("rhs_evals", s.rhs_evals)?;
-    d.set_item("jacobian_evals", s.jacobian_evals)?;
-    d.set_item("lu_decompositions", s.lu_decompositions)?;
-    d.set_item("newton_iterations", s.newton_iterations)?;
-    d.set_item("newton_failures", s.newton_failures)?;
+    for (name, count) in Stats::NAMES.iter().zip(s.counts()) {
+        d.set_item(*name, count)?;
+    }
     Ok(d)
 }
 
@@ -68,6 +66,8 @@ fn options(
         method,
         integrator,
         initial,
+        // Raised by Ctrl-C while the run is polled.
+        cancel: CancelFlag::new(),
     })
 }
 
@@ -124,9 +124,9 @@ fn _simulate<'py>(
         ))
     };
     let (inputs, opts) = build().map_err(|e| to_py(py, e))?;
-    let r = py
-        .detach(|| simulate::simulate(m, &inputs, &t, &opts))
-        .map_err(|e| to_py(py, e))?;
+    let run = || simulate::simulate(m, &inputs, &t, &opts);
+    let r = run_polled(py, None, 0, || 0, || opts.cancel.cancel(), run)?;
+    let r = r.map_err(|e| to_py(py, e))?;
     raw(py, r)
 }
 
@@ -163,9 +163,9 @@ fn _prescribe<'py>(
         Ok((inputs, options(method, rtol, atol, None, None, false)?))
     };
     let (inputs, opts) = build().map_err(|e| to_py(py, e))?;
-    let r = py
-        .detach(|| simulate::prescribe(m, &motion, &inputs, &t, &opts))
-        .map_err(|e| to_py(py, e))?;
+    let run = || simulate::prescribe(m, &motion, &inputs, &t, &opts);
+    let r = run_polled(py, None, 0, || 0, || opts.cancel.cancel(), run)?;
+    let r = r.map_err(|e| to_py(py, e))?;
     raw(py, r)
 }
 

@@ -58,5 +58,6 @@ pub fn options(method: Method, rtol: f64, atol: f64, initial: InitialState) -> S
             ..Default::default()
         },
         initial,
+        ..SimulationOptions::default()
     }
 }

@@ -177,6 +177,7 @@ impl RunOptions {
             method: self.method,
             integrator: self.integrator.clone(),
             initial,
+            ..SimulationOptions::default()
         }
     }
 }

@@ -216,6 +216,9 @@ impl Integrator for Dopri5 {
             if stats.steps >= o.max_steps {
                 return Err(failure(t, &self.y, IntegrationFailure::TooManySteps));
             }
+            if sys.cancelled() {
+                return Err(failure(t, &self.y, IntegrationFailure::Cancelled));
+            }
             stats.steps += 1;
             let t_new = if lands { stop } else { t + h };
             // End-point stages of a step that lands on a knot see the left limit of f.

@@ -3,7 +3,10 @@
 
 mod prescribe;
 
-pub use prescribe::{prescribe, Motion};
+pub use prescribe::{prescribe, prescribe_into, Motion};
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 use nalgebra::{Matrix2, Vector2};
 
@@ -27,11 +30,46 @@ pub enum InitialState {
     Equilibrium { q: Option<[f64; 2]> },
 }
 
+/// A flag another thread raises to stop running simulations at their next step (their error:
+/// [`crate::IntegrationFailure::Cancelled`]). Clones share the flag; the default has none.
+#[derive(Debug, Clone, Default)]
+pub struct CancelFlag(Option<Arc<AtomicBool>>);
+
+impl CancelFlag {
+    /// A flag that can be raised.
+    pub fn new() -> Self {
+        Self(Some(Arc::new(AtomicBool::new(false))))
+    }
+
+    pub fn cancel(&self) {
+        if let Some(f) = &self.0 {
+            f.store(true, Ordering::Relaxed);
+        }
+    }
+
+    pub fn is_cancelled(&self) -> bool {
+        self.0.as_ref().is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+}
+
+/// Two flags are equal when both are absent or both are the same flag.
+impl PartialEq for CancelFlag {
+    fn eq(&self, other: &Self) -> bool {
+        match (&self.0, &other.0) {
+            (None, None) => true,
+            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulationOptions {
     pub method: Method,
     pub integrator: Options,
     pub initial: InitialState,
+    /// Raised from another thread, stops the run at its next step.
+    pub cancel: CancelFlag,
 }
 
 impl Default for SimulationOptions {
@@ -42,6 +80,7 @@ impl Default for SimulationOptions {
             initial: InitialState::Equilibrium {
                 q: Some([0.0, 0.0]),
             },
+            cancel: CancelFlag::default(),
         }
     }
 }
@@ -224,16 +263,30 @@ pub fn simulate(
     t_out: &[f64],
     options: &SimulationOptions,
 ) -> Result<SimulationResult> {
-    let cols = columns(model, Mode::Forward);
-    let mut data = vec![0.0; t_out.len() * cols.len()];
-    let (stats, final_state) = simulate_into(model, inputs, t_out, options, &mut data)?;
-    Ok(SimulationResult {
-        columns: cols,
-        data,
-        n_times: t_out.len(),
-        stats,
-        final_state,
+    SimulationResult::filled(model, Mode::Forward, t_out.len(), |data| {
+        simulate_into(model, inputs, t_out, options, data)
     })
+}
+
+impl SimulationResult {
+    /// The result of `fill`, which writes `n_times` rows of `mode`'s columns into its buffer.
+    pub(crate) fn filled(
+        model: &Model,
+        mode: Mode,
+        n_times: usize,
+        fill: impl FnOnce(&mut [f64]) -> Result<(Stats, Vec<f64>)>,
+    ) -> Result<SimulationResult> {
+        let columns = columns(model, mode);
+        let mut data = vec![0.0; n_times * columns.len()];
+        let (stats, final_state) = fill(&mut data)?;
+        Ok(SimulationResult {
+            columns,
+            data,
+            n_times,
+            stats,
+            final_state,
+        })
+    }
 }
 
 /// As [`simulate`], writing rows into a caller's buffer (`t_out.len() × columns`).
@@ -254,7 +307,7 @@ pub fn simulate_into(
     let t0 = t_out[0];
     let x0 = initial_state(model, inputs, t0, &options.initial)?;
     let lay = StateLayout::of(model);
-    let mut sys = AnkleSystem::new(model, inputs);
+    let mut sys = AnkleSystem::new(model, inputs).with_cancel(&options.cancel);
     let mut last = x0.clone();
     let knots = inputs.knots();
     let problem = Problem {

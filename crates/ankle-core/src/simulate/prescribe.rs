@@ -9,10 +9,10 @@ use super::{
 use crate::error::{AnkleError, Result};
 use crate::force::NaturalCubicSpline;
 use crate::inputs::Inputs;
-use crate::integrate::{solve_observing, OdeSystem, Problem};
+use crate::integrate::{solve_observing, OdeSystem, Problem, Stats};
 use crate::kinematics::inverse_kinematics;
 use crate::model::Model;
-use crate::output::{columns, fill_row, Mode};
+use crate::output::{column_count, fill_row, Mode};
 use crate::system::{solve2, AnkleSystem, StateLayout};
 
 /// A foot trajectory: joint angles over time, interpolated by natural cubic splines so
@@ -147,6 +147,9 @@ impl OdeSystem for PrescribedSystem<'_> {
     fn dim(&self) -> usize {
         self.full.len() - 4
     }
+    fn cancelled(&self) -> bool {
+        self.inner.cancelled()
+    }
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         self.set_joints(t);
         self.full[4..].copy_from_slice(y);
@@ -184,6 +187,20 @@ pub fn prescribe(
     t_out: &[f64],
     options: &SimulationOptions,
 ) -> Result<SimulationResult> {
+    SimulationResult::filled(model, Mode::Prescribed, t_out.len(), |data| {
+        prescribe_into(model, motion, inputs, t_out, options, data)
+    })
+}
+
+/// As [`prescribe`], writing rows into a caller's buffer (`t_out.len() × columns`).
+pub fn prescribe_into(
+    model: &Model,
+    motion: &Motion,
+    inputs: &Inputs,
+    t_out: &[f64],
+    options: &SimulationOptions,
+    data: &mut [f64],
+) -> Result<(Stats, Vec<f64>)> {
     check_times(t_out)?;
     motion.validate()?;
     inputs.validate(model.n_muscles())?;
@@ -199,10 +216,13 @@ pub fn prescribe(
         InitialState::Equilibrium { .. } => rest_state(model, inputs, t0, q0)?,
     };
     let lay = StateLayout::of(model);
-    let cols = columns(model, Mode::Prescribed);
-    let width = cols.len();
-    let mut data = vec![0.0; t_out.len() * width];
-    let inner = AnkleSystem::new(model, inputs).with_prescribed_joints();
+    let width = column_count(model, Mode::Prescribed);
+    if data.len() != t_out.len() * width {
+        return Err(AnkleError::input("output buffer", "has the wrong size"));
+    }
+    let inner = AnkleSystem::new(model, inputs)
+        .with_prescribed_joints()
+        .with_cancel(&options.cancel);
     let mut sys = PrescribedSystem::new(inner, qa, qs, &x0);
     let mut knots: Vec<f64> = inputs.knots();
     knots.extend_from_slice(&motion.times);
@@ -254,13 +274,7 @@ pub fn prescribe(
     )?;
     let mut final_state = x0;
     final_state[4..].copy_from_slice(&last);
-    Ok(SimulationResult {
-        columns: cols,
-        data,
-        n_times: t_out.len(),
-        stats,
-        final_state,
-    })
+    Ok((stats, final_state))
 }
 
 #[cfg(test)]

@@ -19,6 +19,7 @@ use crate::kinematics::{pose, Pose};
 use crate::model::Model;
 use crate::path::{PathKinematics, PathTable};
 use crate::simd::Simd;
+use crate::simulate::CancelFlag;
 use crate::stages::{JointStages, LANES};
 
 /// Where each block of the state vector starts.
@@ -160,6 +161,8 @@ pub struct AnkleSystem<'a> {
     /// Radau's three stages' joint-only steps, side by side.
     joints: JointStages,
     simd: Simd,
+    /// Raised from another thread: the integration stops at its next step.
+    cancel: CancelFlag,
     /// The joints follow a prescribed motion ([`Self::with_prescribed_joints`]).
     prescribed_joints: bool,
     /// Every muscle's activation and deactivation time constants, when all follow the paper's
@@ -204,6 +207,7 @@ impl<'a> AnkleSystem<'a> {
             scratch_states: vec![MuscleState::default(); model.n_muscles()],
             joints: JointStages::new(model),
             simd: Simd::detect(),
+            cancel: CancelFlag::default(),
             prescribed_joints: false,
             activation_times: model
                 .muscles
@@ -330,6 +334,12 @@ impl<'a> AnkleSystem<'a> {
     /// torque stale.
     pub fn with_prescribed_joints(mut self) -> Self {
         self.prescribed_joints = true;
+        self
+    }
+
+    /// Stop the integration at its next step once `cancel` is raised.
+    pub fn with_cancel(mut self, cancel: &CancelFlag) -> Self {
+        self.cancel = cancel.clone();
         self
     }
 
@@ -525,6 +535,9 @@ pub fn solve2(m: &Matrix2<f64>, b: &Vector2<f64>) -> Vector2<f64> {
 impl OdeSystem for AnkleSystem<'_> {
     fn dim(&self) -> usize {
         self.layout.dim()
+    }
+    fn cancelled(&self) -> bool {
+        self.cancel.is_cancelled()
     }
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         self.evaluate_with(t, y, false);

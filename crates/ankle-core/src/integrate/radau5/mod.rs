@@ -382,6 +382,9 @@ impl Integrator for Radau5 {
             if st.steps >= o.max_steps {
                 return Err(failure(x, &self.y, IntegrationFailure::TooManySteps));
             }
+            if sys.cancelled() {
+                return Err(failure(x, &self.y, IntegrationFailure::Cancelled));
+            }
             st.steps += 1;
             let xph = if last { target } else { x + h };
             // End-point stage of a step that lands on a knot sees the left limit of f.
