@@ -5,6 +5,10 @@
 //! generalised forces → `M q̈ = τ − c` → state derivative. Nothing here allocates.
 
 mod jacobian;
+mod layout;
+mod ode;
+
+pub use layout::StateLayout;
 
 use nalgebra::{Matrix2, Vector2, Vector3};
 
@@ -14,66 +18,12 @@ use crate::force::{
     muscle_activation_rate, MuscleGroups, MuscleLaw, PreparedLigament, PreparedMuscle,
 };
 use crate::inputs::Inputs;
-use crate::integrate::OdeSystem;
 use crate::kinematics::{pose, Pose};
 use crate::model::Model;
 use crate::path::{PathKinematics, PathTable};
 use crate::simd::Simd;
 use crate::simulate::CancelFlag;
-use crate::stages::{JointStages, LANES};
-
-/// Where each block of the state vector starts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct StateLayout {
-    pub n_ligaments: usize,
-    pub n_muscles: usize,
-}
-
-impl StateLayout {
-    pub fn of(model: &Model) -> Self {
-        Self {
-            n_ligaments: model.n_ligaments(),
-            n_muscles: model.n_muscles(),
-        }
-    }
-    pub const Q: usize = 0;
-    pub const QDOT: usize = 2;
-    pub fn ligament(&self, i: usize) -> usize {
-        4 + i
-    }
-    pub fn fiber(&self, m: usize) -> usize {
-        4 + self.n_ligaments + m
-    }
-    pub fn activation(&self, m: usize) -> usize {
-        4 + self.n_ligaments + self.n_muscles + m
-    }
-    pub fn dim(&self) -> usize {
-        4 + self.n_ligaments + 2 * self.n_muscles
-    }
-    /// Names of the state components, in order.
-    pub fn names(&self, model: &Model) -> Vec<String> {
-        let mut v = vec!["qa".into(), "qs".into(), "qa_dot".into(), "qs_dot".into()];
-        v.extend(
-            model
-                .ligaments
-                .iter()
-                .map(|l| format!("{}.branch_stretch", l.name)),
-        );
-        v.extend(
-            model
-                .muscles
-                .iter()
-                .map(|m| format!("{}.fiber_length", m.name)),
-        );
-        v.extend(
-            model
-                .muscles
-                .iter()
-                .map(|m| format!("{}.activation", m.name)),
-        );
-        v
-    }
-}
+use crate::stages::JointStages;
 
 /// Everything computed in one evaluation (reused buffers; read after [`AnkleSystem::evaluate`]).
 #[derive(Debug, Clone)]
@@ -530,76 +480,4 @@ pub fn solve2(m: &Matrix2<f64>, b: &Vector2<f64>) -> Vector2<f64> {
         (m[(1, 1)] * b[0] - m[(0, 1)] * b[1]) / det,
         (m[(0, 0)] * b[1] - m[(1, 0)] * b[0]) / det,
     )
-}
-
-impl OdeSystem for AnkleSystem<'_> {
-    fn dim(&self) -> usize {
-        self.layout.dim()
-    }
-    fn cancelled(&self) -> bool {
-        self.cancel.is_cancelled()
-    }
-    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
-        self.evaluate_with(t, y, false);
-        self.write_derivative(y, dy);
-    }
-
-    /// The three stages' poses and chain dynamics in one pass of [`JointStages`], then each
-    /// stage's elements; bit for bit three [`Self::rhs`] (the last one is cached).
-    fn rhs_stages(&mut self, t: [f64; 3], y: [&[f64]; 3], dy: [&mut [f64]; 3]) {
-        let q: [[f64; 4]; LANES] = std::array::from_fn(|i| {
-            let x = y[i.min(2)];
-            [x[0], x[1], x[2], x[3]]
-        });
-        self.joints.evaluate_on(self.simd, self.model, &q);
-        for (k, dy) in dy.into_iter().enumerate() {
-            let d = self.joints.dynamics[k];
-            if k == 2 {
-                // The last stage's evaluation stays cached whole (the next Jacobian reuses it).
-                self.eval.pose = self.joints.poses[k];
-                self.compute_given(t[k], y[k], false, None, Some(&d));
-            } else {
-                self.compute_given(t[k], y[k], false, Some(k), Some(&d));
-            }
-            self.write_derivative(y[k], dy);
-        }
-        self.last_t = t[2];
-        self.last_x.copy_from_slice(y[2]);
-        self.last_complete = false;
-    }
-
-    fn n_switches(&self) -> usize {
-        self.switch_values.len()
-    }
-
-    fn switches(&mut self, t: f64, y: &[f64], s: &mut [f64]) {
-        self.evaluate_with(t, y, false);
-        self.fill_switches(y);
-        s.copy_from_slice(&self.switch_values);
-    }
-
-    /// Joints couple to everything; each ligament branch and each muscle's (fibre, activation)
-    /// pair only to itself and the joints (the pattern `jacobian` fills).
-    fn structure(&self) -> Option<crate::integrate::Structure> {
-        let lay = self.layout;
-        let mut blocks: Vec<[usize; 2]> = (0..lay.n_ligaments)
-            .map(|i| [lay.ligament(i), lay.ligament(i)])
-            .collect();
-        blocks.extend((0..lay.n_muscles).map(|m| [lay.fiber(m), lay.activation(m)]));
-        Some(crate::integrate::Structure {
-            border: vec![0, 1, 2, 3],
-            blocks,
-        })
-    }
-
-    /// Structured Jacobian: finite differences of the full right-hand side only for the two
-    /// joint angles; joint-rate columns, ligament and activation columns analytically;
-    /// fibre-length columns from one muscle's own evaluation (a fibre state acts on the joints
-    /// only through its tendon force, and activation not at all on the tendon force).
-    /// Writes only the entries of [`Self::structure`], the same ones at every state, and leaves
-    /// the rest of `jac` as it was.
-    fn jacobian(&mut self, t: f64, y: &[f64], f: &[f64], jac: &mut nalgebra::DMatrix<f64>) -> bool {
-        self.write_structured_jacobian(t, y, Some(f), jac);
-        true
-    }
 }
