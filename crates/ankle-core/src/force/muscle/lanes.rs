@@ -18,7 +18,7 @@ fn lanes<const L: usize>(f: impl Fn(usize) -> f64) -> [f64; L] {
 /// `L` muscles under the paper's curve set, one per lane, evaluated together: every step is
 /// one loop over the lanes with both sides of each choice computed, so the compiler turns it
 /// into vector instructions. A lane runs the same operations as a single muscle, so the
-/// results are bit for bit those of [`evaluate_with`].
+/// results are bit for bit those of [`evaluate_with`](super::evaluate_with).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PaperLanes<const L: usize> {
     max_isometric_force: [f64; L],
@@ -54,7 +54,7 @@ impl<const L: usize> PaperLanes<L> {
         }
     }
 
-    /// [`evaluate`] of every lane.
+    /// [`evaluate`](super::evaluate) of every lane.
     #[inline(always)]
     pub fn evaluate(
         &self,
