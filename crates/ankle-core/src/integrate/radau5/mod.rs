@@ -2,12 +2,10 @@
 //! on the transformed system (one real and one complex LU), Jacobian and LU reuse, embedded
 //! error estimate, Gustafsson's predictive step control, collocation dense output.
 //!
-//! This file holds the constants, the workspace and the step loop; `newton.rs` the Newton
+//! This file holds the step control's constants, the workspace and the step loop;
+//! `tableau.rs` the method's coefficients and collocation polynomial, `newton.rs` the Newton
 //! iteration (start values, stage evaluations, increments), `step.rs` the end of a step (error
 //! estimate, acceptance, dense output).
-
-// Hairer's constants are kept digit for digit as published.
-#![allow(clippy::excessive_precision)]
 
 use nalgebra::{Complex, DMatrix};
 
@@ -21,33 +19,12 @@ use crate::simd::Simd;
 
 mod newton;
 mod step;
+mod tableau;
 
-const SQ6: f64 = 2.449_489_742_783_178;
-const C1: f64 = (4.0 - SQ6) / 10.0;
-const C2: f64 = (4.0 + SQ6) / 10.0;
-const C1M1: f64 = C1 - 1.0;
-const C2M1: f64 = C2 - 1.0;
-const C1MC2: f64 = C1 - C2;
-const DD1: f64 = -(13.0 + 7.0 * SQ6) / 3.0;
-const DD2: f64 = (-13.0 + 7.0 * SQ6) / 3.0;
-const DD3: f64 = -1.0 / 3.0;
-// T and T⁻¹ diagonalise the Radau IIA matrix (Hairer's values).
-const T11: f64 = 9.123_239_487_089_294_279e-2;
-const T12: f64 = -0.141_255_295_020_954_208_43;
-const T13: f64 = -3.002_919_410_514_742_449_2e-2;
-const T21: f64 = 0.241_717_932_707_107_018_96;
-const T22: f64 = 0.204_129_352_293_799_931_99;
-const T23: f64 = 0.382_942_112_757_261_937_79;
-const T31: f64 = 0.966_048_182_615_092_936_19;
-const TI11: f64 = 4.325_579_890_063_155_351;
-const TI12: f64 = 0.339_199_251_815_809_869_54;
-const TI13: f64 = 0.541_770_539_935_874_871_19;
-const TI21: f64 = -4.178_718_591_551_904_727_3;
-const TI22: f64 = -0.327_682_820_761_062_387_08;
-const TI23: f64 = 0.476_623_554_500_550_451_96;
-const TI31: f64 = -0.502_872_634_945_786_875_95;
-const TI32: f64 = 2.571_926_949_855_605_429_2;
-const TI33: f64 = -0.596_039_204_828_224_924_97;
+use tableau::{
+    candidate_dense, collocation, eigen_params, C1, C1M1, C2, C2M1, DD1, DD2, DD3, T11, T12, T13,
+    T21, T22, T23, T31, TI11, TI12, TI13, TI21, TI22, TI23, TI31, TI32, TI33,
+};
 
 const NIT: usize = 7;
 /// Recompute the Jacobian only when the Newton contraction exceeded this (Hairer's THET).
@@ -83,17 +60,6 @@ fn lu_hold_window(rtol: f64) -> f64 {
 /// Consecutive non-finite stage values (each halving h) before giving up.
 const MAX_NONFINITE: usize = 10;
 const MAX_SINGULAR: usize = 5;
-
-/// The eigenvalue parameters γ = 1/u1 and α ± iβ of the inverse Radau matrix.
-fn eigen_params() -> (f64, f64, f64) {
-    let c81 = 81f64.cbrt();
-    let c9 = 9f64.cbrt();
-    let u1 = (6.0 + c81 - c9) / 30.0;
-    let alph = (12.0 - c81 + c9) / 60.0;
-    let beta = (c81 + c9) * 3f64.sqrt() / 60.0;
-    let cno = alph * alph + beta * beta;
-    (1.0 / u1, alph / cno, beta / cno)
-}
 
 /// What the next pass through the step loop starts with.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -170,32 +136,6 @@ fn finite_sum_is_zero(v: &[f64]) -> bool {
         }
     }
     acc.iter().sum::<f64>() + rest == 0.0
-}
-
-/// Coefficients (c1, c2, c3) of the collocation polynomial of one component from its stage
-/// increments z: y(x_end + s h) = y_end + s (c1 + (s − C2M1)(c2 + (s − C1M1) c3)).
-#[inline]
-fn collocation(z1: f64, z2: f64, z3: f64) -> [f64; 3] {
-    // Reciprocals of the node constants: multiplications instead of five divisions.
-    const R_C2M1: f64 = 1.0 / C2M1;
-    const R_C1MC2: f64 = 1.0 / C1MC2;
-    const R_C1: f64 = 1.0 / C1;
-    const R_C2: f64 = 1.0 / C2;
-    const R_C1M1: f64 = 1.0 / C1M1;
-    let c1 = (z2 - z3) * R_C2M1;
-    let ak = (z1 - z2) * R_C1MC2;
-    let acont3 = (ak - z1 * R_C1) * R_C2;
-    let c2 = (ak - c1) * R_C1M1;
-    [c1, c2, c2 - acont3]
-}
-
-/// Dense output of a step not yet accepted (y at its start, stage increments z), at
-/// s = (t − x_end)/h: the polynomial [`Radau5::accept`] keeps.
-fn candidate_dense(y: &[f64], z1: &[f64], z2: &[f64], z3: &[f64], s: f64, out: &mut [f64]) {
-    for i in 0..y.len() {
-        let [c1, c2, c3] = collocation(z1[i], z2[i], z3[i]);
-        out[i] = y[i] + z3[i] + s * (c1 + (s - C2M1) * (c2 + (s - C1M1) * c3));
-    }
 }
 
 impl Radau5 {
