@@ -46,6 +46,7 @@ macro_rules! side {
                     initial: InitialState::Equilibrium {
                         q: Some([0.0, 0.0]),
                     },
+                    ..SimulationOptions::default()
                 };
                 let mut x = rest_state(&m, &inputs, 0.0, [0.1, 0.05]).unwrap();
                 x[2] = 0.3;
