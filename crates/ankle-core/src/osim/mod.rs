@@ -100,18 +100,22 @@ fn err(message: impl Into<String>) -> AnkleError {
 }
 
 mod bodies;
+mod frames;
 mod functions;
 mod geometry;
 mod joints;
 mod muscles;
+mod unsupported;
 mod xml;
 
 use bodies::*;
+use frames::*;
 pub use functions::SimmSpline;
 use functions::*;
 use geometry::*;
 use joints::*;
 use muscles::*;
+use unsupported::*;
 use xml::*;
 
 // ---------------------------------------------------------------------------------------------
@@ -267,76 +271,13 @@ pub fn import_with(xml: &str, opts: &ImportOptions) -> Result<(ModelSpec, Import
     };
 
     // ---- kinematics
-    let ua = (c * (ankle.x_pf.r * ankle_axis_f)).normalize();
-    let x_talus_f = x_talus.compose(&subtalar.x_pf);
-    let us = (c * (x_talus_f.r * sub_axis_f)).normalize();
-    let (ga, ba) = axis_angles(&ua);
-    let ra = rz(ga) * ry(ba);
-    let (gs, bs) = axis_angles(&(ra.transpose() * us));
-    let sub_origin = c * (x_talus_f.t - ankle_centre);
-    let t_as = ra.transpose() * sub_origin;
-    let r_foot = c * x_calcn.r * c.transpose();
-    let foot_euler = euler_xyz(&r_foot);
-    let foot_origin = c * (x_calcn.t - ankle_centre);
-    let range_deg = |j: &Joint, coord: &str| -> [f64; 2] {
-        j.coordinates
-            .iter()
-            .find(|c| c.0 == coord)
-            .map(|c| [c.1[0].to_degrees(), c.1[1].to_degrees()])
-            .unwrap_or([-90.0, 90.0])
-    };
-    let kinematics = KinematicsSpec {
-        ankle: AnkleAxisSpec {
-            gamma_deg: sn(
-                ga.to_degrees(),
-                format!("{} axis in O, gamma = atan2(u_y, u_x)", ankle.name),
-            ),
-            beta_deg: sn(
-                ba.to_degrees(),
-                format!("{} axis, beta = -asin(u_z)", ankle.name),
-            ),
-            origin: sv(
-                Vector3::zeros(),
-                format!("{} joint centre = origin of O", ankle.name),
-            ),
-            notes: None,
-        },
-        subtalar: SubtalarAxisSpec {
-            gamma_deg: sn(
-                gs.to_degrees(),
-                format!("{} axis in the ankle frame", subtalar.name),
-            ),
-            beta_deg: sn(
-                bs.to_degrees(),
-                format!("{} axis in the ankle frame", subtalar.name),
-            ),
-            origin_in_ankle: sv(
-                t_as,
-                format!("{} joint centre in the ankle frame", subtalar.name),
-            ),
-            notes: None,
-        },
-        foot: FootFrameSpec {
-            euler_xyz_deg: sv(
-                Vector3::new(
-                    foot_euler[0].to_degrees(),
-                    foot_euler[1].to_degrees(),
-                    foot_euler[2].to_degrees(),
-                ),
-                "calcn_r orientation at the neutral pose",
-            ),
-            origin: sv(foot_origin, "calcn_r origin at the neutral pose"),
-            notes: None,
-        },
-        range_of_motion_deg: RangeOfMotionSpec {
-            ankle: range_deg(ankle, &ankle_coord),
-            subtalar: range_deg(subtalar, &sub_coord),
-            source: Some(src(format!(
-                "coordinate ranges of {ankle_coord} and {sub_coord}"
-            ))),
-        },
-        reference_point: None,
-    };
+    let kinematics = kinematics_spec(
+        (ankle, &ankle_axis_f, &ankle_coord),
+        (subtalar, &sub_axis_f, &sub_coord),
+        &x_talus,
+        &x_calcn,
+        &ankle_centre,
+    );
 
     // ---- gravity
     let g = model
@@ -358,143 +299,24 @@ pub fn import_with(xml: &str, opts: &ImportOptions) -> Result<(ModelSpec, Import
         .iter()
         .flat_map(|j| j.coordinates.iter().map(|c| c.0.clone()))
         .collect();
-    let default = Model::default_model();
-    let mut muscles = Vec::new();
-    for f in set_objects(model, "ForceSet") {
-        let class = f.tag_name().name();
-        let fname = name_of(f);
-        let gp = child(f, "GeometryPath");
-        let Some(gp) = gp else {
-            // A force without a path: flag it when it acts on the foot's coordinates or bodies.
-            let body_text: String = f
-                .descendants()
-                .filter_map(|d| d.text())
-                .collect::<Vec<_>>()
-                .join(" ");
-            let acts = foot_coords.iter().any(|c| body_text.contains(c.as_str()))
-                || ["talus_r", "calcn_r", "toes_r"]
-                    .iter()
-                    .any(|b| body_text.contains(b));
-            if acts {
-                report.unsupported.push(Unsupported {
-                    name: fname,
-                    kind: class.to_string(),
-                    why: "force class not modelled; it acts on the ankle, subtalar or mtp \
-                          coordinates or the foot bodies and was left out"
-                        .into(),
-                });
-            }
-            continue;
-        };
-        // Path points.
-        let pts_node = child(gp, "PathPointSet").and_then(|s| child(s, "objects"));
-        let pts: Vec<Node> = pts_node
-            .map(|o| o.children().filter(|c| c.is_element()).collect())
-            .unwrap_or_default();
-        let bodies_on: Vec<String> = pts
-            .iter()
-            .map(|p| last(text(*p, "socket_parent_frame").unwrap_or("")).to_string())
-            .collect();
-        let on_foot = bodies_on
-            .iter()
-            .any(|b| matches!(b.as_str(), "talus_r" | "calcn_r" | "toes_r"));
-        let frames: std::collections::BTreeSet<Option<&str>> =
-            bodies_on.iter().map(|b| frame_of(b)).collect();
-        if !on_foot || frames.len() < 2 {
-            report.not_crossing.push(fname);
-            continue;
-        }
-        if !MUSCLE_CLASSES.contains(&class) {
-            report.unsupported.push(Unsupported {
-                name: fname,
-                kind: class.to_string(),
-                why: "crosses the ankle complex, but only Thelen2003Muscle and \
-                      Millard2012EquilibriumMuscle are imported; left out"
-                    .into(),
-            });
-            continue;
-        }
-        if let Some(b) = bodies_on.iter().find(|b| frame_of(b).is_none()) {
-            report.unsupported.push(Unsupported {
-                name: fname,
-                kind: class.to_string(),
-                why: format!(
-                    "has a path point on body {b}, which this model does not carry (tibia, \
-                     femur via the knee, talus, calcaneus, toes only); left out"
-                ),
-            });
-            continue;
-        }
-        // Wrap objects.
-        let wraps: Vec<String> = child(gp, "PathWrapSet")
-            .and_then(|s| child(s, "objects"))
-            .map(|o| {
-                o.children()
-                    .filter(|c| c.is_element())
-                    .map(|w| text(w, "wrap_object").unwrap_or("?").to_string())
-                    .collect()
-            })
-            .unwrap_or_default();
-        for w in &wraps {
-            report.unsupported.push(Unsupported {
-                name: format!("{fname}/{w}"),
-                kind: "PathWrap".into(),
-                why: "wrap objects are not modelled: the path is the straight polyline \
-                      through its points"
-                    .into(),
-            });
-        }
-        let at = PointContext {
-            knee_coord: knee_coord.as_ref(),
-            knee_q,
-            q: &q,
-            to_o: &to_o,
-        };
-        let mut path = Vec::new();
-        for p in &pts {
-            if let Some(point) = path_point(*p, &fname, &at, &mut report)? {
-                path.push(point);
-            }
-        }
-        let spec = muscle_spec(f, class, &fname, path, &mut report)?;
-        report.muscles.push(fname);
-        muscles.push(spec);
-    }
+    let at = PointContext {
+        knee_coord: knee_coord.as_ref(),
+        knee_q,
+        q: &q,
+        to_o: &to_o,
+    };
+    let muscles = import_muscles(model, &foot_coords, &at, &mut report)?;
     if muscles.is_empty() {
         return Err(err("no muscle crosses the ankle or subtalar joint"));
     }
 
     // ---- constraints and coordinate-level limits
-    for cst in set_objects(model, "ConstraintSet") {
-        let body_text: String = cst
-            .descendants()
-            .filter_map(|d| d.text())
-            .collect::<Vec<_>>()
-            .join(" ");
-        if foot_coords.iter().any(|c| body_text.contains(c.as_str()))
-            || ["talus_r", "calcn_r", "toes_r"]
-                .iter()
-                .any(|b| body_text.contains(b))
-        {
-            report.unsupported.push(Unsupported {
-                name: name_of(cst),
-                kind: cst.tag_name().name().into(),
-                why: "constraints are not modelled; left out".into(),
-            });
-        }
-    }
+    report_constraints(model, &foot_coords, &mut report);
     for (j, coord) in [(ankle, &ankle_coord), (subtalar, &sub_coord)] {
-        if let Some(cd) = j.coordinates.iter().find(|c| &c.0 == coord) {
-            if cd.3 {
-                report.unsupported.push(Unsupported {
-                    name: coord.clone(),
-                    kind: "Coordinate".into(),
-                    why: "locked in the file; the imported joint is free".into(),
-                });
-            }
-        }
+        report_locked(j, coord, &mut report);
     }
 
+    let default = Model::default_model();
     let ligaments = if opts.with_default_ligaments {
         report
             .notes
@@ -507,27 +329,7 @@ pub fn import_with(xml: &str, opts: &ImportOptions) -> Result<(ModelSpec, Import
         Vec::new()
     };
 
-    let mut sources = indexmap::IndexMap::new();
-    sources.insert(
-        SOURCE_KEY.to_string(),
-        format!(
-            "OpenSim model '{model_name}' imported by ankle_core::osim (knee {} deg); \
-             credits: {}",
-            opts.knee_deg,
-            text(model, "credits").unwrap_or("none given").trim()
-        ),
-    );
-    sources.insert(
-        "thelen2003".into(),
-        "Thelen D.G. (2003) J Biomech Eng 125:70-77, as implemented in OpenSim 4.6 \
-         Thelen2003Muscle (opensim-org/opensim-core)"
-            .into(),
-    );
-    for (k, v) in &default.spec.sources {
-        if opts.with_default_ligaments || k.starts_with("delp1990") {
-            sources.entry(k.clone()).or_insert_with(|| v.clone());
-        }
-    }
+    let sources = import_sources(model, &model_name, opts, &default);
     let spec = ModelSpec {
         schema_version: SCHEMA_VERSION,
         name: format!("{model_name}-ankle-right"),
@@ -559,6 +361,38 @@ pub fn import_with(xml: &str, opts: &ImportOptions) -> Result<(ModelSpec, Import
     // Validate by compiling.
     Model::from_spec(spec.clone())?;
     Ok((spec, report))
+}
+
+/// The imported model's sources: the file (with its credits), Thelen (2003), and the default
+/// model's entries that its ligaments (if copied) and Delp (1990) values cite.
+fn import_sources(
+    model: Node,
+    model_name: &str,
+    opts: &ImportOptions,
+    default: &Model,
+) -> indexmap::IndexMap<String, String> {
+    let mut sources = indexmap::IndexMap::new();
+    sources.insert(
+        SOURCE_KEY.to_string(),
+        format!(
+            "OpenSim model '{model_name}' imported by ankle_core::osim (knee {} deg); \
+             credits: {}",
+            opts.knee_deg,
+            text(model, "credits").unwrap_or("none given").trim()
+        ),
+    );
+    sources.insert(
+        "thelen2003".into(),
+        "Thelen D.G. (2003) J Biomech Eng 125:70-77, as implemented in OpenSim 4.6 \
+         Thelen2003Muscle (opensim-org/opensim-core)"
+            .into(),
+    );
+    for (k, v) in &default.spec.sources {
+        if opts.with_default_ligaments || k.starts_with("delp1990") {
+            sources.entry(k.clone()).or_insert_with(|| v.clone());
+        }
+    }
+    sources
 }
 
 impl Model {

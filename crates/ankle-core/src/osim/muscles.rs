@@ -253,3 +253,100 @@ pub(super) fn path_point(
         notes: None,
     }))
 }
+
+/// Every muscle of the file's ForceSet that crosses the ankle or subtalar joint, its path in
+/// `O` at the import pose (`at`); what is left out, and why, goes into the report.
+pub(super) fn import_muscles(
+    model: Node,
+    foot_coords: &[String],
+    at: &PointContext,
+    report: &mut ImportReport,
+) -> Result<Vec<MuscleSpec>> {
+    let mut muscles = Vec::new();
+    for f in set_objects(model, "ForceSet") {
+        let class = f.tag_name().name();
+        let fname = name_of(f);
+        let gp = child(f, "GeometryPath");
+        let Some(gp) = gp else {
+            // A force without a path: flag it when it acts on the foot's coordinates or bodies.
+            if mentions_foot(f, foot_coords) {
+                report.unsupported.push(Unsupported {
+                    name: fname,
+                    kind: class.to_string(),
+                    why: "force class not modelled; it acts on the ankle, subtalar or mtp \
+                          coordinates or the foot bodies and was left out"
+                        .into(),
+                });
+            }
+            continue;
+        };
+        // Path points.
+        let pts_node = child(gp, "PathPointSet").and_then(|s| child(s, "objects"));
+        let pts: Vec<Node> = pts_node
+            .map(|o| o.children().filter(|c| c.is_element()).collect())
+            .unwrap_or_default();
+        let bodies_on: Vec<String> = pts
+            .iter()
+            .map(|p| last(text(*p, "socket_parent_frame").unwrap_or("")).to_string())
+            .collect();
+        let on_foot = bodies_on
+            .iter()
+            .any(|b| matches!(b.as_str(), "talus_r" | "calcn_r" | "toes_r"));
+        let frames: std::collections::BTreeSet<Option<&str>> =
+            bodies_on.iter().map(|b| frame_of(b)).collect();
+        if !on_foot || frames.len() < 2 {
+            report.not_crossing.push(fname);
+            continue;
+        }
+        if !MUSCLE_CLASSES.contains(&class) {
+            report.unsupported.push(Unsupported {
+                name: fname,
+                kind: class.to_string(),
+                why: "crosses the ankle complex, but only Thelen2003Muscle and \
+                      Millard2012EquilibriumMuscle are imported; left out"
+                    .into(),
+            });
+            continue;
+        }
+        if let Some(b) = bodies_on.iter().find(|b| frame_of(b).is_none()) {
+            report.unsupported.push(Unsupported {
+                name: fname,
+                kind: class.to_string(),
+                why: format!(
+                    "has a path point on body {b}, which this model does not carry (tibia, \
+                     femur via the knee, talus, calcaneus, toes only); left out"
+                ),
+            });
+            continue;
+        }
+        // Wrap objects.
+        let wraps: Vec<String> = child(gp, "PathWrapSet")
+            .and_then(|s| child(s, "objects"))
+            .map(|o| {
+                o.children()
+                    .filter(|c| c.is_element())
+                    .map(|w| text(w, "wrap_object").unwrap_or("?").to_string())
+                    .collect()
+            })
+            .unwrap_or_default();
+        for w in &wraps {
+            report.unsupported.push(Unsupported {
+                name: format!("{fname}/{w}"),
+                kind: "PathWrap".into(),
+                why: "wrap objects are not modelled: the path is the straight polyline \
+                      through its points"
+                    .into(),
+            });
+        }
+        let mut path = Vec::new();
+        for p in &pts {
+            if let Some(point) = path_point(*p, &fname, at, report)? {
+                path.push(point);
+            }
+        }
+        let spec = muscle_spec(f, class, &fname, path, report)?;
+        report.muscles.push(fname);
+        muscles.push(spec);
+    }
+    Ok(muscles)
+}
