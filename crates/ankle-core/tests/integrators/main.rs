@@ -1,0 +1,75 @@
+//! Behaviour of the DOPRI5 and Radau5 integrators through the public API only.
+
+use ankle_core::integrate::*;
+use ankle_core::{AnkleError, IntegrationFailure};
+use nalgebra::{DMatrix, Matrix2, Vector2};
+use proptest::prelude::*;
+
+mod accuracy;
+mod course;
+mod failures;
+mod problems;
+
+use problems::*;
+
+const METHODS: [Method; 2] = [Method::Rk45, Method::Implicit];
+
+/// Runs `solve`, checking the observer contract (order, times, finiteness) on the way.
+fn run<S: OdeSystem>(
+    method: Method,
+    sys: &mut S,
+    t0: f64,
+    y0: &[f64],
+    t_out: &[f64],
+    knots: &[f64],
+    opts: &Options,
+) -> (Result<Stats, AnkleError>, Vec<Vec<f64>>) {
+    let mut seen = Vec::new();
+    let problem = Problem {
+        t0,
+        y0,
+        t_out,
+        knots,
+    };
+    let res = solve(method, sys, &problem, opts, &mut |k, t, y| {
+        assert_eq!(k, seen.len(), "outputs in order");
+        assert_eq!(t, t_out[k]);
+        assert!(
+            y.iter().all(|v| v.is_finite()),
+            "observer got a non-finite state at t = {t}"
+        );
+        seen.push(y.to_vec());
+    });
+    if let Ok(st) = &res {
+        assert_eq!(seen.len(), t_out.len());
+        assert_eq!(st.steps, st.accepted + st.rejected);
+    }
+    (res, seen)
+}
+
+fn ok<S: OdeSystem>(
+    method: Method,
+    sys: &mut S,
+    t0: f64,
+    y0: &[f64],
+    t_out: &[f64],
+    knots: &[f64],
+    opts: &Options,
+) -> (Stats, Vec<Vec<f64>>) {
+    let (res, out) = run(method, sys, t0, y0, t_out, knots, opts);
+    (res.unwrap_or_else(|e| panic!("{method}: {e}")), out)
+}
+
+fn opts(rtol: f64, atol: f64) -> Options {
+    Options {
+        rtol,
+        atol,
+        ..Options::default()
+    }
+}
+
+fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+        .collect()
+}
