@@ -440,3 +440,86 @@ def test_ctrl_c_stops_a_long_single_run(model, kind):
     # Interrupted at the first poll after 0.2 s, far from the ~8 s the run needs.
     assert elapsed < 4.0, elapsed
     assert run(0.1).data.shape[0] == 11
+
+
+def _wave_run(model, kind, t_end, **kw):
+    """A forward (moment) or prescribed (ankle angle) sine wave over `t_end` s, rk45 at a tight
+    tolerance: slow enough per simulated second to time."""
+    t = np.linspace(0.0, t_end, int(100 * t_end) + 1)
+    wave = np.sin(2 * np.pi * t)
+    if kind == "simulate":
+        mom = np.zeros((len(t), 3))
+        mom[:, 0] = 5.0 * wave
+        return ankle.simulate(model, t, moment=mom, method="rk45", rtol=1e-9, atol=1e-11, **kw)
+    return ankle.prescribe(model, t, qa=0.2 * wave, qs=0.0 * t, method="rk45", rtol=1e-9,
+                           atol=1e-11, **kw)
+
+
+@pytest.mark.parametrize("kind", ["simulate", "prescribe"])
+def test_single_run_progress_counts_output_times_and_changes_no_result(model, kind):
+    import time
+
+    start = time.perf_counter()
+    _wave_run(model, kind, 1.0)
+    per_second = time.perf_counter() - start
+    t_end = min(2000.0, 0.6 / per_second)  # about 0.6 s of work: several 0.1 s polls
+    calls = []
+    r = _wave_run(model, kind, t_end, progress=lambda done, total: calls.append((done, total)))
+    plain = _wave_run(model, kind, t_end)
+    np.testing.assert_array_equal(r.data, plain.data)
+    n = r.data.shape[0]
+    assert all(total == n for _, total in calls)
+    done = [d for d, _ in calls]
+    assert done[0] == 0 and done[-1] == n and done == sorted(done)
+    assert len(calls) >= 3, calls  # start, at least one poll while running, end
+    assert any(0 < d < n for d in done), done  # a poll saw the run part way
+
+
+def test_single_run_progress_true_and_errors(model, capsys):
+    t = np.linspace(0.0, 0.5, 26)
+    ankle.prescribe(model, t, qa=np.radians(5.0) * t, qs=0.0 * t, progress=True)
+    err = capsys.readouterr().err
+    assert "prescribe: 0/26 output times (0 %)" in err
+    assert err.endswith("\n") and "prescribe: 26/26 output times (100 %)" in err
+    with pytest.raises(ankle.InputError, match="progress"):
+        ankle.simulate(model, t, progress="yes")
+
+    def fails(done, total):
+        raise ValueError("from the callback")
+
+    with pytest.raises(ValueError, match="from the callback"):
+        ankle.simulate(model, t, progress=fails)
+    # A run that raises after its first line still ends that line (the next output starts on
+    # its own), and a finished line gets no second newline.
+    from ankle.progress import watch
+
+    with pytest.raises(ankle.IntegrationError):
+        with watch(True, "simulate", "output times") as line:
+            line(0, 26)
+            raise ankle.IntegrationError("stands for a failing run")
+    assert capsys.readouterr().err == "\rsimulate: 0/26 output times (0 %), 0.0 s\n"
+    with watch(True, "simulate", "output times") as line:
+        line(26, 26)
+    assert capsys.readouterr().err.count("\n") == 1
+
+
+@pytest.mark.parametrize("kind", ["simulate", "prescribe"])
+def test_single_run_progress_callback_exception_stops_the_run(model, kind):
+    """An exception from the callback while the run is going stops it at its next step."""
+    import time
+
+    start = time.perf_counter()
+    _wave_run(model, kind, 1.0)
+    t_end = min(5000.0, 8.0 / (time.perf_counter() - start))  # about 8 s uninterrupted
+    calls = []
+
+    def stop_soon(done, total):
+        calls.append(done)
+        if len(calls) == 3:
+            raise RuntimeError("enough")
+
+    start = time.perf_counter()
+    with pytest.raises(RuntimeError, match="enough"):
+        _wave_run(model, kind, t_end, progress=stop_soon)
+    assert time.perf_counter() - start < 4.0
+    assert len(calls) == 3

@@ -64,6 +64,7 @@ def _simulate(
     initial_state: Optional[Sequence[float]] = None,
     q0: Optional[Sequence[float]] = None,
     equilibrium: bool = False,
+    progress: Optional[Callable[[int, int], Any]] = None,
 ) -> Tuple[List[str], _F, Dict[str, int], _F]: ...
 def _prescribe(
     model: Model,
@@ -74,6 +75,7 @@ def _prescribe(
     method: str = "implicit",
     rtol: float = 1e-6,
     atol: float = 1e-8,
+    progress: Optional[Callable[[int, int], Any]] = None,
 ) -> Tuple[List[str], _F, Dict[str, int], _F]: ...
 def _simulate_batch(
     model: Model,

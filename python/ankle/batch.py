@@ -23,8 +23,6 @@ the trajectories not yet started are skipped, the running ones stop at their nex
 from __future__ import annotations
 
 import numbers
-import sys
-import time
 from typing import Any, Callable, Dict, Iterator, List, Mapping, Optional, Union
 
 import numpy as np
@@ -32,6 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _ankle
 from .errors import InputError
+from .progress import Progress, watch
 from .simulation import SimulationResult
 
 __all__ = [
@@ -258,46 +257,6 @@ def _tol(x: float, name: str) -> float:
         raise InputError(f"input `{name}`: must be a number, got {x!r}") from None
 
 
-#: ``progress=``: ``True`` for a line on stderr, or ``f(finished, total)``.
-Progress = Union[None, bool, Callable[[int, int], Any]]
-
-
-class StderrProgress:
-    """``progress=True``: one line on stderr, rewritten in place, e.g.
-    ``simulate_batch: 412/1000 trajectories (41 %), 2.1 s, ~3.0 s left``; ends with a newline
-    when every trajectory has finished."""
-
-    def __init__(self, label: str, stream: Any = None) -> None:
-        self.label = label
-        self.stream = stream if stream is not None else sys.stderr
-        self.start = time.perf_counter()
-        self.width = 0
-
-    def __call__(self, finished: int, total: int) -> None:
-        elapsed = time.perf_counter() - self.start
-        pct = 100.0 * finished / total if total else 100.0
-        line = f"\r{self.label}: {finished}/{total} trajectories ({pct:.0f} %), {elapsed:.1f} s"
-        if 0 < finished < total:
-            line += f", ~{elapsed * (total - finished) / finished:.1f} s left"
-        # Blank out what is left of a longer previous line.
-        self.width, pad = len(line), " " * max(0, self.width - len(line))
-        self.stream.write(line + pad + ("\n" if finished >= total else ""))
-        self.stream.flush()
-
-
-def _progress(progress: Progress, label: str) -> Optional[Callable[[int, int], Any]]:
-    if progress is None or progress is False:
-        return None
-    if progress is True:
-        return StderrProgress(label)
-    if not callable(progress):
-        raise InputError(
-            f"input `progress`: must be True, False, None or a callable f(finished, total), "
-            f"got {progress!r}"
-        )
-    return progress
-
-
 def _wrap(d: Dict[str, Any], times: Optional[NDArray[np.float64]] = None) -> BatchResult:
     return BatchResult(
         d["columns"], d["data"], d["status"], d["errors"], d["stats"], d["final_state"], times
@@ -354,21 +313,22 @@ def simulate_batch(
     ((3, 51), [0, 0, 0])
     """
     tt = _times(t)
-    d = _ankle._simulate_batch(
-        model,
-        tt,
-        _f64(excitation, "excitation"),
-        _f64(moment, "moment"),
-        _f64(q0, "q0"),
-        _variants(variants),
-        _count(n, "n"),
-        _threads(threads),
-        _method(method),
-        _tol(rtol, "rtol"),
-        _tol(atol, "atol"),
-        _count(max_steps, "max_steps"),
-        _progress(progress, "simulate_batch"),
-    )
+    with watch(progress, "simulate_batch", "trajectories") as cb:
+        d = _ankle._simulate_batch(
+            model,
+            tt,
+            _f64(excitation, "excitation"),
+            _f64(moment, "moment"),
+            _f64(q0, "q0"),
+            _variants(variants),
+            _count(n, "n"),
+            _threads(threads),
+            _method(method),
+            _tol(rtol, "rtol"),
+            _tol(atol, "atol"),
+            _count(max_steps, "max_steps"),
+            cb,
+        )
     return _wrap(d, tt)
 
 
@@ -410,20 +370,21 @@ def prescribe_batch(
     if euler is None and (qa is None or qs is None):
         raise InputError("input `qa, qs`: give qa and qs (rad) or euler")
     tt = _times(t)
-    d = _ankle._prescribe_batch(
-        model,
-        tt,
-        _f64(qa, "qa"),
-        _f64(qs, "qs"),
-        _f64(euler, "euler"),
-        _f64(excitation, "excitation"),
-        _variants(variants),
-        _count(n, "n"),
-        _threads(threads),
-        _method(method),
-        _tol(rtol, "rtol"),
-        _tol(atol, "atol"),
-        _count(max_steps, "max_steps"),
-        _progress(progress, "prescribe_batch"),
-    )
+    with watch(progress, "prescribe_batch", "trajectories") as cb:
+        d = _ankle._prescribe_batch(
+            model,
+            tt,
+            _f64(qa, "qa"),
+            _f64(qs, "qs"),
+            _f64(euler, "euler"),
+            _f64(excitation, "excitation"),
+            _variants(variants),
+            _count(n, "n"),
+            _threads(threads),
+            _method(method),
+            _tol(rtol, "rtol"),
+            _tol(atol, "atol"),
+            _count(max_steps, "max_steps"),
+            cb,
+        )
     return _wrap(d, tt)

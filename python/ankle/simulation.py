@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _ankle
 from .errors import InputError
+from .progress import Progress, watch
 
 __all__ = ["SimulationResult", "simulate", "prescribe"]
 
@@ -117,6 +118,7 @@ def simulate(
     initial_state: Optional[Sequence[float]] = None,
     q0: Optional[Sequence[float]] = None,
     equilibrium: bool = False,
+    progress: Progress = None,
 ) -> SimulationResult:
     """Forward simulation from ``t[0]`` to ``t[-1]``, reporting at every ``t``.
 
@@ -127,8 +129,11 @@ def simulate(
     ``method``: ``"implicit"`` (Radau IIA order 5) or ``"rk45"`` (Dormand–Prince); ``rtol``,
     ``atol``: integrator tolerances. Returns a :class:`SimulationResult` (its docstring lists
     every column and unit: angles rad, rates rad/s, moments N·m, tensions N, lengths m,
-    activations 1; ``stats``: solver counts). For many trajectories at once use
-    :func:`ankle.simulate_batch`.
+    activations 1; ``stats``: solver counts). ``progress``: ``True`` writes a progress line to
+    stderr, a callable ``f(written, total)`` gets the output times written so far, at the start,
+    every 0.1 s and at the end (an exception it raises stops the run as Ctrl-C does, and is
+    raised). Ctrl-C stops the run at its next step and raises ``KeyboardInterrupt``. For many
+    trajectories at once use :func:`ankle.simulate_batch`.
 
     >>> m = ankle.Model.default()
     >>> r = ankle.simulate(m, np.linspace(0, 1, 101), moment=np.tile([5.0, 0, 0], (101, 1)))
@@ -137,18 +142,12 @@ def simulate(
     """
     tt = _f64(t, 1, "time")
     assert tt is not None
-    cols, data, stats, final = _ankle._simulate(
-        model,
-        tt,
-        _f64(excitation, 2, "excitation"),
-        _f64(moment, 2, "moment"),
-        method,
-        float(rtol),
-        float(atol),
-        _vec(initial_state, "initial_state"),
-        _vec(q0, "q0", 2),
-        bool(equilibrium),
-    )
+    exc, mom = _f64(excitation, 2, "excitation"), _f64(moment, 2, "moment")
+    x0, q = _vec(initial_state, "initial_state"), _vec(q0, "q0", 2)
+    with watch(progress, "simulate", "output times") as cb:
+        cols, data, stats, final = _ankle._simulate(
+            model, tt, exc, mom, method, float(rtol), float(atol), x0, q, bool(equilibrium), cb
+        )
     return SimulationResult(cols, data, stats, final)
 
 
@@ -162,10 +161,12 @@ def prescribe(
     method: str = "implicit",
     rtol: float = 1e-6,
     atol: float = 1e-8,
+    progress: Progress = None,
 ) -> SimulationResult:
     """Prescribed motion: joint angles ``qa, qs`` (rad) or foot ``euler`` angles ``(len(t), 3)``
     (rad, through inverse kinematics) over ``t``; returns every element's tension and the
-    moments the motion requires (``required_moment_*``, ``required_torque_*``).
+    moments the motion requires (``required_moment_*``, ``required_torque_*``). ``progress``
+    and Ctrl-C as in :func:`simulate`.
 
     >>> m = ankle.Model.default(); t = np.linspace(0, 1, 51)
     >>> r = ankle.prescribe(m, t, qa=0.2 * t, qs=0.0 * t)
@@ -186,14 +187,9 @@ def prescribe(
         qa_arr, qs_arr = qa, qs
     qa_f, qs_f = _f64(qa_arr, 1, "qa"), _f64(qs_arr, 1, "qs")
     assert qa_f is not None and qs_f is not None
-    cols, data, stats, final = _ankle._prescribe(
-        model,
-        tt,
-        qa_f,
-        qs_f,
-        _f64(excitation, 2, "excitation"),
-        method,
-        float(rtol),
-        float(atol),
-    )
+    exc = _f64(excitation, 2, "excitation")
+    with watch(progress, "prescribe", "output times") as cb:
+        cols, data, stats, final = _ankle._prescribe(
+            model, tt, qa_f, qs_f, exc, method, float(rtol), float(atol), cb
+        )
     return SimulationResult(cols, data, stats, final)

@@ -6,7 +6,7 @@ use ankle_core::inputs::Inputs;
 use ankle_core::integrate::{Method, Options};
 use ankle_core::simulate::{
     equilibrium_angles, prescribe, rest_state, simulate, CancelFlag, InitialState, Motion,
-    SimulationOptions,
+    RowCount, SimulationOptions,
 };
 use ankle_core::system::{AnkleSystem, StateLayout};
 use ankle_core::{AnkleError, IntegrationFailure, Model};
@@ -688,5 +688,51 @@ fn a_raised_cancel_flag_stops_forward_and_prescribed_runs() {
                 "{method}: {e:?}"
             );
         }
+    }
+}
+
+/// Another thread reading a run's row count sees it rise one row at a time to the number of
+/// output times, in forward and prescribed runs alike, without changing a result bit.
+#[test]
+fn the_row_count_follows_a_running_simulation() {
+    let m = Model::default_model();
+    let t = times(2.0, 400);
+    let inputs = Inputs::constant(&ta_excitation(&m, 0.5), [0.0; 3]);
+    let motion = Motion {
+        times: t.clone(),
+        qa: t.iter().map(|s| 0.2 * (3.0 * s).sin()).collect(),
+        qs: t.iter().map(|s| 0.1 * (2.0 * s).sin()).collect(),
+    };
+    let plain = opts(
+        Method::Implicit,
+        1e-8,
+        1e-10,
+        InitialState::Equilibrium { q: None },
+    );
+    assert_eq!(plain.rows.get(), 0, "the default counts nothing");
+    for prescribed in [false, true] {
+        let run = |o: &SimulationOptions| {
+            if prescribed {
+                prescribe(&m, &motion, &inputs, &t, o).unwrap()
+            } else {
+                simulate(&m, &inputs, &t, o).unwrap()
+            }
+        };
+        let counted = SimulationOptions {
+            rows: RowCount::new(),
+            ..plain.clone()
+        };
+        let mut seen = vec![];
+        let result = std::thread::scope(|s| {
+            let worker = s.spawn(|| run(&counted));
+            while !worker.is_finished() {
+                seen.push(counted.rows.get());
+            }
+            worker.join().unwrap()
+        });
+        assert!(seen.windows(2).all(|w| w[0] <= w[1]), "never goes back");
+        assert!(seen.iter().all(|&k| k <= t.len()));
+        assert_eq!(counted.rows.get(), t.len(), "prescribed {prescribed}");
+        assert_eq!(result, run(&plain), "counting changes no result");
     }
 }

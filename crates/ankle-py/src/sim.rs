@@ -3,14 +3,14 @@
 use ankle_core::inputs::Inputs;
 use ankle_core::integrate::{Method, Options, Stats};
 use ankle_core::simulate::{
-    self, CancelFlag, InitialState, Motion, SimulationOptions, SimulationResult,
+    self, CancelFlag, InitialState, Motion, RowCount, SimulationOptions, SimulationResult,
 };
 use ankle_core::AnkleError;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::poll::run_polled;
+use crate::poll::{poll, run_polled};
 use crate::{to_py, PyModel};
 
 fn stats_dict<'py>(py: Python<'py>, s: &Stats) -> PyResult<Bound<'py, PyDict>> {
@@ -66,8 +66,9 @@ fn options(
         method,
         integrator,
         initial,
-        // Raised by Ctrl-C while the run is polled.
+        // Raised by Ctrl-C while the run is polled; the rows written are its progress.
         cancel: CancelFlag::new(),
+        rows: RowCount::new(),
     })
 }
 
@@ -91,9 +92,28 @@ fn table(
     Ok(a.as_array().iter().copied().collect())
 }
 
+/// Run one simulation without the GIL ([`run_polled`]): `progress(rows, n_rows)` before, every
+/// poll and after (if given), Ctrl-C or the callback's exception cancels it.
+fn run_watched(
+    py: Python<'_>,
+    progress: Option<Bound<'_, PyAny>>,
+    n_rows: usize,
+    opts: &SimulationOptions,
+    run: impl FnOnce() -> Result<SimulationResult, AnkleError> + Send,
+) -> PyResult<SimulationResult> {
+    let progress = progress.map(Bound::unbind);
+    let progress = progress.as_ref();
+    poll(py, progress, 0, n_rows)?;
+    let rows = || opts.rows.get();
+    let r = run_polled(py, progress, n_rows, rows, || opts.cancel.cancel(), run)?;
+    let r = r.map_err(|e| to_py(py, e))?;
+    poll(py, progress, opts.rows.get(), n_rows)?;
+    Ok(r)
+}
+
 /// Forward simulation; see `ankle.simulate` for the documented Python wrapper.
 #[pyfunction]
-#[pyo3(signature = (model, t, excitation=None, moment=None, method="implicit", rtol=1e-6, atol=1e-8, initial_state=None, q0=None, equilibrium=false))]
+#[pyo3(signature = (model, t, excitation=None, moment=None, method="implicit", rtol=1e-6, atol=1e-8, initial_state=None, q0=None, equilibrium=false, progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn _simulate<'py>(
     py: Python<'py>,
@@ -107,6 +127,7 @@ fn _simulate<'py>(
     initial_state: Option<Vec<f64>>,
     q0: Option<[f64; 2]>,
     equilibrium: bool,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Raw<'py>> {
     let m = &model.inner;
     let t = t.as_slice()?.to_vec();
@@ -125,14 +146,13 @@ fn _simulate<'py>(
     };
     let (inputs, opts) = build().map_err(|e| to_py(py, e))?;
     let run = || simulate::simulate(m, &inputs, &t, &opts);
-    let r = run_polled(py, None, 0, || 0, || opts.cancel.cancel(), run)?;
-    let r = r.map_err(|e| to_py(py, e))?;
+    let r = run_watched(py, progress, t.len(), &opts, run)?;
     raw(py, r)
 }
 
 /// Prescribed motion; see `ankle.prescribe`.
 #[pyfunction]
-#[pyo3(signature = (model, t, qa, qs, excitation=None, method="implicit", rtol=1e-6, atol=1e-8))]
+#[pyo3(signature = (model, t, qa, qs, excitation=None, method="implicit", rtol=1e-6, atol=1e-8, progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn _prescribe<'py>(
     py: Python<'py>,
@@ -144,6 +164,7 @@ fn _prescribe<'py>(
     method: &str,
     rtol: f64,
     atol: f64,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Raw<'py>> {
     let m = &model.inner;
     let t = t.as_slice()?.to_vec();
@@ -164,8 +185,7 @@ fn _prescribe<'py>(
     };
     let (inputs, opts) = build().map_err(|e| to_py(py, e))?;
     let run = || simulate::prescribe(m, &motion, &inputs, &t, &opts);
-    let r = run_polled(py, None, 0, || 0, || opts.cancel.cancel(), run)?;
-    let r = r.map_err(|e| to_py(py, e))?;
+    let r = run_watched(py, progress, t.len(), &opts, run)?;
     raw(py, r)
 }
 

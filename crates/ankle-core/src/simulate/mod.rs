@@ -5,7 +5,7 @@ mod prescribe;
 
 pub use prescribe::{prescribe, prescribe_into, Motion};
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 
 use nalgebra::{Matrix2, Vector2};
@@ -63,6 +63,43 @@ impl PartialEq for CancelFlag {
     }
 }
 
+/// How many output rows a run has written, read from another thread while it runs (the
+/// progress of one long run; a batch counts finished trajectories instead). Clones share the
+/// count; the default counts nothing.
+#[derive(Debug, Clone, Default)]
+pub struct RowCount(Option<Arc<AtomicUsize>>);
+
+impl RowCount {
+    /// A count that starts at 0.
+    pub fn new() -> Self {
+        Self(Some(Arc::new(AtomicUsize::new(0))))
+    }
+
+    /// Rows written so far (0 for the default, which counts nothing).
+    pub fn get(&self) -> usize {
+        self.0.as_ref().map_or(0, |c| c.load(Ordering::Relaxed))
+    }
+
+    /// Row `k` (0-based) has been written.
+    #[inline]
+    pub(crate) fn wrote(&self, k: usize) {
+        if let Some(c) = &self.0 {
+            c.store(k + 1, Ordering::Relaxed);
+        }
+    }
+}
+
+/// Two counts are equal when both are absent or both are the same count.
+impl PartialEq for RowCount {
+    fn eq(&self, other: &Self) -> bool {
+        match (&self.0, &other.0) {
+            (None, None) => true,
+            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulationOptions {
     pub method: Method,
@@ -70,6 +107,8 @@ pub struct SimulationOptions {
     pub initial: InitialState,
     /// Raised from another thread, stops the run at its next step.
     pub cancel: CancelFlag,
+    /// Output rows written so far, for another thread to report progress.
+    pub rows: RowCount,
 }
 
 impl Default for SimulationOptions {
@@ -81,6 +120,7 @@ impl Default for SimulationOptions {
                 q: Some([0.0, 0.0]),
             },
             cancel: CancelFlag::default(),
+            rows: RowCount::default(),
         }
     }
 }
@@ -341,6 +381,7 @@ pub fn simulate_into(
                 row,
             );
             last.copy_from_slice(y);
+            options.rows.wrote(k);
         },
     )?;
     Ok((stats, last))

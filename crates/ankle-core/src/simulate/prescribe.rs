@@ -270,6 +270,7 @@ pub fn prescribe_into(
                 row,
             );
             last.copy_from_slice(y);
+            options.rows.wrote(k);
         },
     )?;
     let mut final_state = x0;
