@@ -3,11 +3,14 @@
 //! JSON object per finished trajectory on stdout (`--json`).
 
 use std::io::{IsTerminal, Write};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::time::Duration;
 
 use ankle_core::Model;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 
+use crate::run::{run_job, run_job_watched, Job, JobWatch, Outcome};
 use crate::summary::{record_json, Record, Status};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -138,4 +141,44 @@ impl Reporter {
             LogMode::Human => eprintln!("{message}"),
         }
     }
+}
+
+/// Run one job; with a terminal on stderr and `mode` human, a bar of the output times written
+/// appears once the run has taken 0.1 s (a short run draws nothing) and is cleared at the end.
+pub fn run_one(model: &Model, job: &Job, mode: LogMode) -> Outcome {
+    if mode != LogMode::Human || !std::io::stderr().is_terminal() {
+        return run_job(model, job);
+    }
+    let watch = JobWatch::new();
+    let (done_tx, done_rx) = mpsc::channel();
+    std::thread::scope(|s| {
+        let worker = s.spawn(|| {
+            let outcome = run_job_watched(model, job, &watch);
+            let _ = done_tx.send(());
+            outcome
+        });
+        let mut bar: Option<ProgressBar> = None;
+        while let Err(RecvTimeoutError::Timeout) = done_rx.recv_timeout(Duration::from_millis(100))
+        {
+            let (rows, total) = watch.progress();
+            let b = bar.get_or_insert_with(|| {
+                let b = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+                b.set_style(
+                    ProgressStyle::with_template(
+                        "{bar:30} {pos}/{len} output times  elapsed {elapsed}  ETA {eta}",
+                    )
+                    .expect("valid template"),
+                );
+                b
+            });
+            if total > 0 {
+                b.set_length(total as u64);
+            }
+            b.set_position(rows as u64);
+        }
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        worker.join().expect("the run catches its own failures")
+    })
 }

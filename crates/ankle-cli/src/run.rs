@@ -2,11 +2,12 @@
 //! result atomically, and record what happened.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use ankle_core::integrate::{Method, Options};
 use ankle_core::simulate::{
-    prescribe, simulate, InitialState, Motion, SimulationOptions, SimulationResult,
+    prescribe, simulate, InitialState, Motion, RowCount, SimulationOptions, SimulationResult,
 };
 use ankle_core::system::StateLayout;
 use ankle_core::{AnkleError, Model};
@@ -68,8 +69,36 @@ pub struct Outcome {
     pub final_state: Option<Vec<f64>>,
 }
 
+/// What another thread can read of a running job: the output rows written so far and how
+/// many there will be (0 until the trajectory has been read).
+#[derive(Debug, Default)]
+pub struct JobWatch {
+    pub rows: RowCount,
+    pub total: AtomicUsize,
+}
+
+impl JobWatch {
+    /// A watch whose row count counts.
+    pub fn new() -> Self {
+        Self {
+            rows: RowCount::new(),
+            total: AtomicUsize::new(0),
+        }
+    }
+
+    /// (rows written, rows in all).
+    pub fn progress(&self) -> (usize, usize) {
+        (self.rows.get(), self.total.load(Ordering::Relaxed))
+    }
+}
+
 /// Run one job. Never panics on bad input: every failure becomes an error record.
 pub fn run_job(model: &Model, job: &Job) -> Outcome {
+    run_job_watched(model, job, &JobWatch::default())
+}
+
+/// [`run_job`], counting its output rows in `watch`.
+pub fn run_job_watched(model: &Model, job: &Job, watch: &JobWatch) -> Outcome {
     let start = Instant::now();
     let mut record = Record::new(
         display(&job.input),
@@ -77,7 +106,7 @@ pub fn run_job(model: &Model, job: &Job) -> Outcome {
         Status::Ok,
         String::new(),
     );
-    let final_state = match run_inner(model, job, &mut record) {
+    let final_state = match run_inner(model, job, &mut record, watch) {
         Ok(x) => Some(x),
         Err(e) => {
             record.status = Status::Error;
@@ -92,13 +121,19 @@ pub fn run_job(model: &Model, job: &Job) -> Outcome {
     }
 }
 
-fn run_inner(model: &Model, job: &Job, rec: &mut Record) -> Result<Vec<f64>, String> {
+fn run_inner(
+    model: &Model,
+    job: &Job,
+    rec: &mut Record,
+    watch: &JobWatch,
+) -> Result<Vec<f64>, String> {
     let o = &job.opts;
     let table = read_table(&job.input)?;
     let tr = from_table(&table, model, o.mode, o.ignore_unknown)?;
     rec.mode = Some(tr.mode);
     rec.warnings.extend(tr.warnings.iter().cloned());
     let t_out = output_times(&tr, &o.times)?;
+    watch.total.store(t_out.len(), Ordering::Relaxed);
     let initial = match &o.initial {
         InitSpec::Neutral => InitialState::Equilibrium {
             q: Some([0.0, 0.0]),
@@ -126,6 +161,7 @@ fn run_inner(model: &Model, job: &Job, rec: &mut Record) -> Result<Vec<f64>, Str
             ..Options::default()
         },
         initial,
+        rows: watch.rows.clone(),
         ..SimulationOptions::default()
     };
     let result = match &tr.motion {

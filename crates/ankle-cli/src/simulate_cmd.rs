@@ -9,8 +9,8 @@ use serde_json::json;
 use crate::args::{RunArgs, EXIT_FAILED, EXIT_USAGE};
 use crate::io_csv::display;
 use crate::output::{write_atomic, Format};
-use crate::progress::{LogMode, Reporter};
-use crate::run::{run_job, state_text, Job};
+use crate::progress::{run_one, LogMode, Reporter};
+use crate::run::{state_text, Job};
 use crate::summary::{self, Status};
 use crate::ModelArgs;
 
@@ -80,7 +80,7 @@ pub fn run(args: &SimulateArgs) -> ExitCode {
         opts,
     };
     let log = Reporter::new(LogMode::of(args.run.quiet, args.run.json), 1, false);
-    let outcome = run_job(&model, &job);
+    let outcome = run_one(&model, &job, log.mode());
     let rec = &outcome.record;
     log.finished(&model, rec, 1, 1);
     let mut failed = rec.status == Status::Error;

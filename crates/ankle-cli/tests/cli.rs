@@ -685,3 +685,54 @@ fn import_osim_writes_a_valid_model_and_reports_what_it_skipped() {
         .failure()
         .stderr(predicate::str::contains("bad.osim").and(predicate::str::contains("line 3")));
 }
+
+/// With a terminal on stderr (a pseudo-terminal from util-linux's `script`), a single
+/// `ankle simulate` that takes a while draws a bar of the output times written, clears it,
+/// and writes the same result file as without a terminal.
+#[test]
+fn simulate_on_a_terminal_draws_a_progress_bar_and_writes_the_same_result() {
+    let tmp = TempDir::new().unwrap();
+    // 20 s of a sine moment, 2001 output times, rk45 at a tight tolerance: well over the
+    // bar's 0.1 s delay.
+    let mut text = String::from("time,moment_x\n");
+    for k in 0..=2000 {
+        let t = k as f64 * 0.01;
+        text.push_str(&format!(
+            "{t},{}\n",
+            5.0 * (2.0 * std::f64::consts::PI * t).sin()
+        ));
+    }
+    let input = write(tmp.path(), "long.csv", &text);
+    let (on_tty, plain) = (tmp.path().join("tty.csv"), tmp.path().join("plain.csv"));
+    let args = |out: &Path| {
+        format!(
+            "'{}' simulate '{}' -o '{}' --method rk45 --rtol 1e-9 --atol 1e-11",
+            env!("CARGO_BIN_EXE_ankle"),
+            input.display(),
+            out.display()
+        )
+    };
+    let shown = std::process::Command::new("script")
+        .args(["-qec", &args(&on_tty), "/dev/null"])
+        .output()
+        .expect("util-linux `script` runs (Debian's bsdutils)");
+    assert!(shown.status.success(), "{shown:?}");
+    let screen = String::from_utf8_lossy(&shown.stdout);
+    assert!(
+        screen.contains("/2001 output times"),
+        "no bar drawn: {screen}"
+    );
+    assert!(screen.contains("[1/1] ok"), "{screen}");
+    ankle()
+        .args([
+            "simulate",
+            input.to_str().unwrap(),
+            "-o",
+            plain.to_str().unwrap(),
+        ])
+        .args(["--method", "rk45", "--rtol", "1e-9", "--atol", "1e-11"])
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("output times").not());
+    assert_eq!(fs::read(&on_tty).unwrap(), fs::read(&plain).unwrap());
+}
