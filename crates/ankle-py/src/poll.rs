@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 const POLL: Duration = Duration::from_millis(100);
 
 /// Call `progress(finished, total)` if given, then run Python's signal handlers (Ctrl-C).
-pub fn poll(
+fn poll(
     py: Python<'_>,
     progress: Option<&Py<PyAny>>,
     finished: usize,
@@ -21,18 +21,22 @@ pub fn poll(
     py.check_signals()
 }
 
-/// Run `work` on a worker thread without the GIL. Meanwhile this thread wakes every [`POLL`],
-/// takes the GIL, calls `progress(finished(), total)` and checks for Ctrl-C. The first
-/// exception there (KeyboardInterrupt, or the callback's own) calls `cancel` and is returned
-/// once `work` has returned. Work that ends within one poll never takes the GIL.
+/// Run `work` on a worker thread without the GIL. `progress(finished(), total)` is called (if
+/// given) before it starts, every [`POLL`] while it runs and once it has returned; each call
+/// also checks for Ctrl-C. The first exception there (KeyboardInterrupt, or the callback's
+/// own) calls `cancel` and is returned once `work` has returned. Work that ends within one
+/// poll takes the GIL only for the calls before and after.
 pub fn run_polled<T: Send>(
     py: Python<'_>,
-    progress: Option<&Py<PyAny>>,
+    progress: Option<Bound<'_, PyAny>>,
     total: usize,
     finished: impl Fn() -> usize + Sync,
     cancel: impl Fn() + Sync,
     work: impl FnOnce() -> T + Send,
 ) -> PyResult<T> {
+    let progress = progress.map(Bound::unbind);
+    let progress = progress.as_ref();
+    poll(py, progress, finished(), total)?;
     let (out, interrupted) = py.detach(|| {
         let (done_tx, done_rx) = mpsc::channel();
         std::thread::scope(|scope| {
@@ -58,8 +62,9 @@ pub fn run_polled<T: Send>(
             }
         })
     });
-    match interrupted {
-        Some(e) => Err(e),
-        None => Ok(out.expect("the worker thread returned")),
+    if let Some(e) = interrupted {
+        return Err(e);
     }
+    poll(py, progress, finished(), total)?;
+    Ok(out.expect("the worker thread returned"))
 }

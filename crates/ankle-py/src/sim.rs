@@ -10,7 +10,7 @@ use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUnty
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::poll::{poll, run_polled};
+use crate::poll::run_polled;
 use crate::{to_py, PyModel};
 
 fn stats_dict<'py>(py: Python<'py>, s: &Stats) -> PyResult<Bound<'py, PyDict>> {
@@ -92,8 +92,8 @@ fn table(
     Ok(a.as_array().iter().copied().collect())
 }
 
-/// Run one simulation without the GIL ([`run_polled`]): `progress(rows, n_rows)` before, every
-/// poll and after (if given), Ctrl-C or the callback's exception cancels it.
+/// Run one simulation without the GIL ([`run_polled`]), reporting the rows written as its
+/// progress; Ctrl-C or the callback's exception cancels it.
 fn run_watched(
     py: Python<'_>,
     progress: Option<Bound<'_, PyAny>>,
@@ -101,14 +101,8 @@ fn run_watched(
     opts: &SimulationOptions,
     run: impl FnOnce() -> Result<SimulationResult, AnkleError> + Send,
 ) -> PyResult<SimulationResult> {
-    let progress = progress.map(Bound::unbind);
-    let progress = progress.as_ref();
-    poll(py, progress, 0, n_rows)?;
     let rows = || opts.rows.get();
-    let r = run_polled(py, progress, n_rows, rows, || opts.cancel.cancel(), run)?;
-    let r = r.map_err(|e| to_py(py, e))?;
-    poll(py, progress, opts.rows.get(), n_rows)?;
-    Ok(r)
+    run_polled(py, progress, n_rows, rows, || opts.cancel.cancel(), run)?.map_err(|e| to_py(py, e))
 }
 
 /// Forward simulation; see `ankle.simulate` for the documented Python wrapper.

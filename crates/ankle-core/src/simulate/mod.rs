@@ -52,14 +52,18 @@ impl CancelFlag {
     }
 }
 
-/// Two flags are equal when both are absent or both are the same flag.
+/// Two shared handles are equal when both are absent or both are the same one.
+fn same_handle<T>(a: &Option<Arc<T>>, b: &Option<Arc<T>>) -> bool {
+    match (a, b) {
+        (None, None) => true,
+        (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+        _ => false,
+    }
+}
+
 impl PartialEq for CancelFlag {
     fn eq(&self, other: &Self) -> bool {
-        match (&self.0, &other.0) {
-            (None, None) => true,
-            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
-            _ => false,
-        }
+        same_handle(&self.0, &other.0)
     }
 }
 
@@ -89,14 +93,9 @@ impl RowCount {
     }
 }
 
-/// Two counts are equal when both are absent or both are the same count.
 impl PartialEq for RowCount {
     fn eq(&self, other: &Self) -> bool {
-        match (&self.0, &other.0) {
-            (None, None) => true,
-            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
-            _ => false,
-        }
+        same_handle(&self.0, &other.0)
     }
 }
 

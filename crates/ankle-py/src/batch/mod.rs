@@ -18,7 +18,7 @@ use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::poll::{poll, run_polled};
+use crate::poll::run_polled;
 use crate::{to_py, PyModel};
 
 mod args;
@@ -62,12 +62,10 @@ fn run_job<'py, J: BatchJob>(
     panic_at: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let stride = job.stride();
-    let progress = progress.map(Bound::unbind);
-    poll(py, progress.as_ref(), 0, n)?;
     let watch = BatchProgress::default();
     let (data, run) = run_polled(
         py,
-        progress.as_ref(),
+        progress,
         n,
         || watch.finished(),
         || watch.cancel(),
@@ -81,7 +79,6 @@ fn run_job<'py, J: BatchJob>(
         },
     )?;
     let outcomes = run.map_err(|e| to_py(py, e))?;
-    poll(py, progress.as_ref(), watch.finished(), n)?;
     let (m, n_times) = (job.model(), job.n_times());
     let n_states = StateLayout::of(m).dim();
     let cols = columns(m, job.mode());
