@@ -23,7 +23,7 @@ the trajectories not yet started are skipped, the running ones stop at their nex
 from __future__ import annotations
 
 import numbers
-from typing import Any, Callable, Dict, Iterator, List, Mapping, Optional, Union
+from typing import Any, Dict, Iterator, List, Mapping, Optional
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
