@@ -278,6 +278,17 @@ def test_input_errors(model):
         ankle.simulate(model, [0.0, 0.5, 0.5])
     with pytest.raises(ankle.InputError, match="time"):
         ankle.simulate(model, [])
+    # More than one axis is refused, not flattened (as in the batches): (T, 1) and (2, 2) alike.
+    for bad_t in (t[:, None], np.zeros((2, 2))):
+        with pytest.raises(ankle.InputError, match=r"`time`: must be one-dimensional") as ei:
+            ankle.simulate(model, bad_t)
+        assert str(bad_t.shape) in str(ei.value)
+    assert ankle.simulate(model, 0.0).data.shape[0] == 1  # a number is one output time
+    # Complex numbers would lose their imaginary part: refused, naming the input and dtype.
+    with pytest.raises(ankle.InputError, match=r"`time`: must hold real numbers.*complex"):
+        ankle.simulate(model, t * (1 + 0j))
+    with pytest.raises(ankle.InputError, match=r"`moment`: must hold real numbers"):
+        ankle.simulate(model, t, moment=np.zeros((11, 3), dtype=complex))
     with pytest.raises(ankle.InputError, match="euler") as ei:
         ankle.simulate(model, t, method="euler")
     assert "rk45" in str(ei.value) and "implicit" in str(ei.value)  # says what is accepted
@@ -361,6 +372,11 @@ def test_prescribe_errors(model):
         ankle.prescribe(model, t, qa=t, qs=t[:3])
     with pytest.raises(ankle.InputError):
         ankle.prescribe(model, t, qa=np.full(11, np.nan), qs=0 * t)
+    # A (T, 2) angle array is refused by name, not read as 2T samples.
+    with pytest.raises(ankle.InputError, match=r"`qa`: must be one-dimensional \(shape \(11, 2\)\)"):
+        ankle.prescribe(model, t, qa=np.zeros((11, 2)), qs=0 * t)
+    with pytest.raises(ankle.InputError, match=r"`qs`: must hold real numbers"):
+        ankle.prescribe(model, t, qa=t, qs=t * 1j)
 
 
 # --------------------------------------------------------------------------- vector builds

@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _ankle
 from .errors import InputError
 from .progress import Progress, watch
-from .simulation import SimulationResult
+from .simulation import SimulationResult, _real_array
 
 __all__ = [
     "BatchResult",
@@ -190,18 +190,8 @@ class BatchResult:
 
 
 # ------------------------------------------------------------------------------ validation
-def _f64(x: Optional[ArrayLike], name: str) -> Optional[NDArray[np.float64]]:
-    """Any real array-like as a C-contiguous float64 array; InputError naming ``name``."""
-    if x is None:
-        return None
-    try:
-        a = np.asarray(x)
-    except (TypeError, ValueError) as e:  # ragged nested lists
-        raise InputError(f"input `{name}`: not an array of numbers ({e})") from None
-    if a.dtype.kind not in "biuf":
-        raise InputError(f"input `{name}`: must hold real numbers, got dtype {a.dtype}")
-    # order="C" keeps 0-d input 0-d (np.ascontiguousarray would make it 1-d).
-    return np.asarray(a, dtype=np.float64, order="C")
+# Shared with the single runs: real numbers only, as C-contiguous float64.
+_f64 = _real_array
 
 
 def _times(t: ArrayLike) -> NDArray[np.float64]:

@@ -85,14 +85,31 @@ class SimulationResult:
         return f"SimulationResult({self.data.shape[0]} times × {len(self.columns)} columns, stats={self.stats})"
 
 
-def _f64(x: Optional[ArrayLike], ndim: int, name: str = "array") -> Optional[NDArray[np.float64]]:
+def _real_array(x: Optional[ArrayLike], name: str) -> Optional[NDArray[np.float64]]:
+    """Any real array-like as a C-contiguous float64 array; InputError naming ``name``."""
     if x is None:
         return None
     try:
-        a = np.ascontiguousarray(np.asarray(x, dtype=np.float64))
-    except (TypeError, ValueError) as e:
+        a = np.asarray(x)
+    except (TypeError, ValueError) as e:  # ragged nested lists
         raise InputError(f"input `{name}`: not an array of numbers ({e})") from None
-    return a.reshape(-1) if ndim == 1 else a
+    if a.dtype.kind not in "biuf":
+        # Complex values would lose their imaginary part, strings and objects their meaning.
+        raise InputError(f"input `{name}`: must hold real numbers, got dtype {a.dtype}")
+    # order="C" keeps 0-d input 0-d (np.ascontiguousarray would make it 1-d).
+    return np.asarray(a, dtype=np.float64, order="C")
+
+
+def _f64(x: Optional[ArrayLike], ndim: int, name: str = "array") -> Optional[NDArray[np.float64]]:
+    """``_real_array``; with ``ndim`` 1 a number becomes one sample, and more than one axis is
+    an error (as in the batches), since flattening (T, 2) would read as 2T samples."""
+    a = _real_array(x, name)
+    if a is None or ndim != 1:
+        return a
+    if a.ndim > 1:
+        got = f"(shape {a.shape}), got {a.ndim} dimensions"
+        raise InputError(f"input `{name}`: must be one-dimensional {got}")
+    return a.reshape(-1)
 
 
 def _vec(x: Optional[Sequence[float]], name: str, n: Optional[int] = None) -> Optional[List[float]]:
