@@ -107,11 +107,18 @@ pub fn parse_num(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(_) => Err(format!("not a finite number \"{s}\"")),
-        Err(_) => Err(format!("not a number \"{s}\"")),
+        // A file written with another separator reads as one field per line: say so.
+        Err(_) => match s.chars().find(|c| matches!(c, ';' | '\t')) {
+            Some(sep) => Err(format!(
+                "not a number \"{}\" (fields are separated by commas; this one holds {})",
+                s.escape_default(),
+                if sep == ';' { "a ';'" } else { "a tab" }
+            )),
+            None => Err(format!("not a number \"{s}\"")),
+        },
     }
 }
 
-/// Lines that carry no data: blank or `#` comments.
 /// One data row as numbers; errors name `source:line:column` (`what`: "fields" or "values").
 pub fn numeric_row<S: AsRef<str>>(
     source: &str,
@@ -235,6 +242,24 @@ mod tests {
         assert_eq!(e, "f.csv:2:3: not a number \"abc\"");
         let e = parse_csv("time,a\n0\n", "f.csv").unwrap_err();
         assert!(e.starts_with("f.csv:2: 1 fields"), "{e}");
+    }
+
+    /// A semicolon- or tab-separated file is one field per line here; its first number says
+    /// why it is not one.
+    #[test]
+    fn another_separator_is_named() {
+        let e = parse_csv("time;a\n0;1\n", "f.csv").unwrap_err();
+        assert_eq!(
+            e,
+            "f.csv:2:1: not a number \"0;1\" (fields are separated by commas; this one holds a ';')"
+        );
+        let e = parse_csv("time\ta\n0\t1\n", "f.csv").unwrap_err();
+        assert!(
+            e.ends_with(
+                "not a number \"0\\t1\" (fields are separated by commas; this one holds a tab)"
+            ),
+            "{e}"
+        );
     }
 
     #[test]
