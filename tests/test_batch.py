@@ -340,6 +340,30 @@ def test_prescribe_batch_equals_serial(model, nm):
 
 
 # ------------------------------------------------------------------------------ failures
+def test_excitation_by_muscle_name_equals_the_array(model, nm):
+    names = model.muscle_names
+    ta, sol = names.index("tib_ant"), names.index("soleus")
+    levels = np.array([0.1, 0.4, 0.7])
+    e = np.zeros((3, NT, nm))
+    e[:, :, ta] = levels[:, None]  # (N, T) by name
+    e[:, :, sol] = np.linspace(0, 0.3, NT)  # (T,) shared
+    by_name = {"tib_ant": levels[:, None] * np.ones(NT), "soleus": np.linspace(0, 0.3, NT)}
+    a = ankle.simulate_batch(model, T, excitation=e)
+    b = ankle.simulate_batch(model, T, excitation=by_name)
+    assert np.array_equal(a.data, b.data) and b.data.shape[0] == 3
+    qa = np.radians(5.0) * T
+    pa = ankle.prescribe_batch(model, T, qa=qa, qs=0 * T, excitation=e)
+    pb = ankle.prescribe_batch(model, T, qa=qa, qs=0 * T, excitation=by_name)
+    assert np.array_equal(pa.data, pb.data)
+    # A number for every muscle named: shared by the trajectories, so n says how many.
+    c = ankle.simulate_batch(model, T, excitation={"tib_ant": 0.4}, n=2)
+    single = ankle.simulate(model, T, excitation={"tib_ant": 0.4})
+    assert np.array_equal(c.data[0], single.data) and np.array_equal(c.data[1], single.data)
+    with pytest.raises(ankle.InputError, match="different trajectory counts"):
+        ankle.simulate_batch(model, T, excitation={"tib_ant": np.zeros((2, NT)),
+                                                   "soleus": np.zeros((3, NT))})
+
+
 def test_failing_trajectory_is_reported_and_others_returned(model):
     t = np.linspace(0.0, 0.5, 51)
     mom = np.zeros((4, len(t), 3))

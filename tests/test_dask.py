@@ -49,6 +49,15 @@ def test_dask_prescribe_equals_local(client, model):
     assert np.array_equal(remote.data, local.data) and np.array_equal(remote.status, local.status)
 
 
+def test_dask_excitation_by_name_equals_local(client, model):
+    t = np.linspace(0.0, 0.2, 21)
+    by_name = {"tib_ant": np.array([0.1, 0.3, 0.5, 0.7])[:, None] * np.ones(len(t))}
+    local = ankle.simulate_batch(model, t, excitation=by_name, method="rk45")
+    remote = ankle.dask.simulate_batch(client, model, t, excitation=by_name, method="rk45",
+                                       chunk_size=3)
+    assert remote.data.shape[0] == 4 and np.array_equal(remote.data, local.data)
+
+
 def test_dask_validates_before_submitting(client, model):
     t = np.linspace(0.0, 0.2, 21)
     exc = np.zeros((6, len(t), len(model.muscle_names)))

@@ -305,6 +305,44 @@ def test_input_errors(model):
         ankle.simulate(model, t, moment="abc")
 
 
+def test_excitation_by_muscle_name_equals_the_array(model):
+    t = np.linspace(0, 0.3, 31)
+    names = model.muscle_names
+    ta, sol = names.index("tib_ant"), names.index("soleus")
+    ramp = np.clip(t / 0.2, 0.0, 1.0) * 0.6
+    e = np.zeros((len(t), len(names)))
+    e[:, ta], e[:, sol] = 0.5, ramp
+    by_name = {"tib_ant": 0.5, "soleus": ramp}  # a number and a (T,) array
+    a = ankle.simulate(model, t, excitation=e, rtol=1e-6)
+    b = ankle.simulate(model, t, excitation=by_name, rtol=1e-6)
+    assert np.array_equal(a.data, b.data)
+    assert b["tib_ant.activation"][-1] > 0.4 and b["soleus.activation"][-1] > 0.3
+    assert b["ext_dig.activation"].max() == 0.0  # a muscle not named stays unexcited
+    qa = np.radians(10.0) * t / t[-1]
+    p1 = ankle.prescribe(model, t, qa=qa, qs=0 * t, excitation=e)
+    p2 = ankle.prescribe(model, t, qa=qa, qs=0 * t, excitation=by_name)
+    assert np.array_equal(p1.data, p2.data)
+    assert np.array_equal(ankle.simulate(model, t, excitation={}).data, ankle.simulate(model, t).data)
+
+
+def test_excitation_by_name_errors(model):
+    t = np.linspace(0, 0.3, 31)
+    with pytest.raises(ankle.InputError, match=r'`excitation\["tibialis"\]`: unknown muscle') as ei:
+        ankle.simulate(model, t, excitation={"tibialis": 0.5})
+    assert "tib_ant" in str(ei.value)  # lists the muscles the model has
+    ramp = np.linspace(0, 1.2, 31)
+    with pytest.raises(ankle.InputError, match=r'`excitation\["soleus"\]\[26\]`: must be in \[0, 1\]'):
+        ankle.simulate(model, t, excitation={"soleus": ramp})
+    with pytest.raises(ankle.InputError, match=r'`excitation\["soleus"\]\[3\]`'):
+        ankle.simulate(model, t, excitation={"soleus": np.where(np.arange(31) == 3, np.nan, 0.1)})
+    with pytest.raises(ankle.InputError, match=r'`excitation\["soleus"\]`: has shape \(30,\)'):
+        ankle.simulate(model, t, excitation={"soleus": np.zeros(30)})
+    with pytest.raises(ankle.InputError, match=r'`excitation\["soleus"\]`: has shape \(2, 31\)'):
+        ankle.simulate(model, t, excitation={"soleus": np.zeros((2, 31))})  # (N, T) is for batches
+    with pytest.raises(ankle.InputError, match=r'`excitation\["soleus"\]`: must hold real numbers'):
+        ankle.prescribe(model, t, qa=0 * t, qs=0 * t, excitation={"soleus": "high"})
+
+
 def test_errors_are_catchable_as_value_errors(model):
     with pytest.raises(ValueError):
         ankle.simulate(model, [1.0, 0.0])

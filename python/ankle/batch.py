@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _ankle
 from .errors import InputError
 from .progress import Progress, watch
-from .simulation import SimulationResult, _real_array
+from .simulation import Excitation, SimulationResult, _excitation, _real_array
 
 __all__ = [
     "BatchResult",
@@ -257,7 +257,7 @@ def _wrap(d: Dict[str, Any], times: Optional[NDArray[np.float64]] = None) -> Bat
 def simulate_batch(
     model: _ankle.Model,
     t: ArrayLike,
-    excitation: Optional[ArrayLike] = None,
+    excitation: Optional[Excitation] = None,
     moment: Optional[ArrayLike] = None,
     *,
     q0: Optional[ArrayLike] = None,
@@ -276,7 +276,8 @@ def simulate_batch(
     bit, whatever ``threads``). Per-trajectory arguments carry a leading axis of length ``N``;
     without it, one value is shared by every trajectory:
 
-    - ``excitation``: ``(N, T, n_muscles)`` or ``(T, n_muscles)``, in [0, 1];
+    - ``excitation``: ``(N, T, n_muscles)`` or ``(T, n_muscles)``, in [0, 1], or by muscle name,
+      ``{"tib_ant": a}`` with ``a`` a number, ``(T,)`` or ``(N, T)`` (the others at 0);
     - ``moment``: ``(N, T, 3)`` or ``(T, 3)``, N·m on the foot (anatomical axes);
     - ``q0``: ``(N, 2)`` or ``(2,)``, initial joint angles (rad; at rest, default neutral);
     - ``variants``: ``{parameter path: factors (N,) or a number}`` scaling model parameters per
@@ -307,7 +308,7 @@ def simulate_batch(
         d = _ankle._simulate_batch(
             model,
             tt,
-            _f64(excitation, "excitation"),
+            _f64(_excitation(model, excitation, tt.size, batch=True), "excitation"),
             _f64(moment, "moment"),
             _f64(q0, "q0"),
             _variants(variants),
@@ -328,7 +329,7 @@ def prescribe_batch(
     qa: Optional[ArrayLike] = None,
     qs: Optional[ArrayLike] = None,
     euler: Optional[ArrayLike] = None,
-    excitation: Optional[ArrayLike] = None,
+    excitation: Optional[Excitation] = None,
     *,
     variants: Optional[Mapping[str, ArrayLike]] = None,
     n: Optional[int] = None,
@@ -367,7 +368,7 @@ def prescribe_batch(
             _f64(qa, "qa"),
             _f64(qs, "qs"),
             _f64(euler, "euler"),
-            _f64(excitation, "excitation"),
+            _f64(_excitation(model, excitation, tt.size, batch=True), "excitation"),
             _variants(variants),
             _count(n, "n"),
             _threads(threads),

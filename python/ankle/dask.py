@@ -23,6 +23,7 @@ from . import _ankle
 from . import batch as _batch
 from .batch import BatchResult
 from .errors import InputError
+from .simulation import Excitation, _excitation
 
 __all__ = ["simulate_batch", "prescribe_batch"]
 
@@ -65,6 +66,13 @@ def _check_values(name: str, a: NDArray[np.float64], unit_range: bool) -> None:
         v = a[idx]
         label = ", ".join(str(int(i)) for i in idx)
         raise InputError(f"input `{name}[{label}]`: {what} (got {v})")
+
+
+def _by_name(
+    model: _ankle.Model, excitation: Optional[Excitation], t: ArrayLike
+) -> Optional[ArrayLike]:
+    """Excitations given by muscle name as the array the chunks are cut from."""
+    return _excitation(model, excitation, _batch._times(t).size, batch=True)
 
 
 def _run(
@@ -137,7 +145,7 @@ def simulate_batch(
     client: Any,
     model: _ankle.Model,
     t: ArrayLike,
-    excitation: Optional[ArrayLike] = None,
+    excitation: Optional[Excitation] = None,
     moment: Optional[ArrayLike] = None,
     *,
     q0: Optional[ArrayLike] = None,
@@ -164,7 +172,7 @@ def simulate_batch(
         "simulate",
         model,
         t,
-        {"excitation": (excitation, 3), "moment": (moment, 3), "q0": (q0, 2)},
+        {"excitation": (_by_name(model, excitation, t), 3), "moment": (moment, 3), "q0": (q0, 2)},
         variants,
         n,
         chunk_size,
@@ -179,7 +187,7 @@ def prescribe_batch(
     qa: Optional[ArrayLike] = None,
     qs: Optional[ArrayLike] = None,
     euler: Optional[ArrayLike] = None,
-    excitation: Optional[ArrayLike] = None,
+    excitation: Optional[Excitation] = None,
     *,
     variants: Optional[Mapping[str, ArrayLike]] = None,
     n: Optional[int] = None,
@@ -199,7 +207,12 @@ def prescribe_batch(
         "prescribe",
         model,
         t,
-        {"qa": (qa, 2), "qs": (qs, 2), "euler": (euler, 3), "excitation": (excitation, 3)},
+        {
+            "qa": (qa, 2),
+            "qs": (qs, 2),
+            "euler": (euler, 3),
+            "excitation": (_by_name(model, excitation, t), 3),
+        },
         variants,
         n,
         chunk_size,

@@ -5,7 +5,7 @@ A run computes without the GIL; Ctrl-C stops it within 0.1 s (``KeyboardInterrup
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -14,7 +14,12 @@ from . import _ankle
 from .errors import InputError
 from .progress import Progress, watch
 
-__all__ = ["SimulationResult", "simulate", "prescribe"]
+__all__ = ["SimulationResult", "simulate", "prescribe", "Excitation"]
+
+#: Excitations as an array ``(T, n_muscles)`` (batches: ``(N, T, n_muscles)``), or by muscle
+#: name: ``{"tib_ant": 0.5, "soleus": ramp}`` with a number or a ``(T,)`` array per muscle
+#: (batches also ``(N, T)``); the muscles not named stay at 0.
+Excitation = Union[ArrayLike, Mapping[str, ArrayLike]]
 
 
 class SimulationResult:
@@ -112,6 +117,43 @@ def _f64(x: Optional[ArrayLike], ndim: int, name: str = "array") -> Optional[NDA
     return a.reshape(-1)
 
 
+def _excitation(
+    model: _ankle.Model, excitation: Optional[Excitation], n_times: int, batch: bool = False
+) -> Optional[ArrayLike]:
+    """An :data:`Excitation` mapping as the array the core reads; anything else as it is."""
+    if not isinstance(excitation, Mapping):
+        return excitation
+    names = list(model.muscle_names)
+    columns: Dict[int, NDArray[np.float64]] = {}
+    for key, value in excitation.items():
+        label = f'excitation["{key}"]'
+        if key not in names:
+            listed = ", ".join(names)
+            raise InputError(f"input `{label}`: unknown muscle {key!r} (the model has {listed})")
+        a = _real_array(value, label)
+        assert a is not None
+        if a.ndim > (2 if batch else 1) or (a.ndim > 0 and a.shape[-1] != n_times):
+            want = "a number, (T,) or (N, T)" if batch else "a number or (T,)"
+            got = f"has shape {a.shape}, expected {want} with T = {n_times}"
+            raise InputError(f"input `{label}`: {got}")
+        bad = ~np.isfinite(a) | (a < 0.0) | (a > 1.0)
+        if bad.any():
+            idx = np.unravel_index(int(np.flatnonzero(bad.ravel())[0]), a.shape)
+            where = "".join(f"[{int(i)}]" for i in idx)
+            raise InputError(f"input `{label}{where}`: must be in [0, 1] (got {a[idx]})")
+        columns[names.index(key)] = a
+    try:
+        lead = np.broadcast_shapes(*(a.shape[:-1] for a in columns.values() if a.ndim))
+    except ValueError:
+        counts = sorted({a.shape[0] for a in columns.values() if a.ndim == 2})
+        got = f"the muscles give different trajectory counts {counts}"
+        raise InputError(f"input `excitation`: {got}") from None
+    out = np.zeros(lead + (n_times, len(names)))
+    for j, a in columns.items():
+        out[..., j] = a
+    return out
+
+
 def _vec(x: Optional[Sequence[float]], name: str, n: Optional[int] = None) -> Optional[List[float]]:
     """A list of floats for the core; InputError (naming ``name``) for anything else."""
     if x is None:
@@ -127,7 +169,7 @@ def _vec(x: Optional[Sequence[float]], name: str, n: Optional[int] = None) -> Op
 def simulate(
     model: _ankle.Model,
     t: ArrayLike,
-    excitation: Optional[ArrayLike] = None,
+    excitation: Optional[Excitation] = None,
     moment: Optional[ArrayLike] = None,
     method: str = "implicit",
     rtol: float = 1e-6,
@@ -139,8 +181,10 @@ def simulate(
 ) -> SimulationResult:
     """Forward simulation from ``t[0]`` to ``t[-1]``, reporting at every ``t``.
 
-    ``excitation``: ``(len(t), n_muscles)`` in [0, 1]; ``moment``: ``(len(t), 3)`` N·m on the foot
-    (anatomical axes). Both are piecewise linear in time. The run starts at rest at joint
+    ``excitation``: ``(len(t), n_muscles)`` in [0, 1] in ``model.muscle_names`` order, or by
+    name, ``{"tib_ant": 0.5}`` (a number or a ``(len(t),)`` array per muscle, the others at 0);
+    ``moment``: ``(len(t), 3)`` N·m on the foot (anatomical axes). Both are piecewise linear in
+    time. The run starts at rest at joint
     angles ``q0`` (rad, default neutral), or at the angles where moments balance
     (``equilibrium=True``), or from a full ``initial_state``.
     ``method``: ``"implicit"`` (Radau IIA order 5) or ``"rk45"`` (Dormand–Prince); ``rtol``,
@@ -159,7 +203,8 @@ def simulate(
     """
     tt = _f64(t, 1, "time")
     assert tt is not None
-    exc, mom = _f64(excitation, 2, "excitation"), _f64(moment, 2, "moment")
+    exc = _f64(_excitation(model, excitation, tt.size), 2, "excitation")
+    mom = _f64(moment, 2, "moment")
     x0, q = _vec(initial_state, "initial_state"), _vec(q0, "q0", 2)
     with watch(progress, "simulate", "output times") as cb:
         cols, data, stats, final = _ankle._simulate(
@@ -174,7 +219,7 @@ def prescribe(
     qa: Optional[ArrayLike] = None,
     qs: Optional[ArrayLike] = None,
     euler: Optional[ArrayLike] = None,
-    excitation: Optional[ArrayLike] = None,
+    excitation: Optional[Excitation] = None,
     method: str = "implicit",
     rtol: float = 1e-6,
     atol: float = 1e-8,
@@ -204,7 +249,7 @@ def prescribe(
         qa_arr, qs_arr = qa, qs
     qa_f, qs_f = _f64(qa_arr, 1, "qa"), _f64(qs_arr, 1, "qs")
     assert qa_f is not None and qs_f is not None
-    exc = _f64(excitation, 2, "excitation")
+    exc = _f64(_excitation(model, excitation, tt.size), 2, "excitation")
     with watch(progress, "prescribe", "output times") as cb:
         cols, data, stats, final = _ankle._prescribe(
             model, tt, qa_f, qs_f, exc, method, float(rtol), float(atol), cb
