@@ -4,6 +4,7 @@ from __future__ import annotations
 import copy
 import json
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -167,6 +168,37 @@ def test_paths_need_two_points(model_doc):
 def test_missing_section_is_named(model_doc):
     del model_doc["muscles"]
     assert "muscles" in str(_load_error(model_doc))
+
+
+GAIT2392 = Path(__file__).resolve().parents[1] / "data" / "sources" / "gait2392_thelen2003muscle.osim"
+
+
+def test_from_osim_imports_gait2392_with_or_without_the_default_ligaments(model):
+    bare = ankle.Model.from_osim(GAIT2392)
+    assert bare.ligament_names == [] and set(bare.muscle_names) >= {"tib_ant", "soleus"}
+    assert bare.n_states == 4 + 2 * len(bare.muscle_names)  # joints, fibres, activations
+    with_ligs = ankle.Model.from_osim(GAIT2392, knee_deg=0.0, with_default_ligaments=True)
+    assert with_ligs.ligament_names == model.ligament_names
+    # The ligaments are the default model's, parameter for parameter.
+    ligs = lambda m: json.loads(m.to_json())["ligaments"]  # noqa: E731
+    assert ligs(with_ligs) == ligs(model)
+    # The muscles and joints are the import's either way; the ligaments add stiffness.
+    t = np.linspace(0.0, 0.05, 6)
+    for m in (bare, with_ligs):
+        r = ankle.simulate(m, t, moment=np.tile([5.0, 0.0, 0.0], (6, 1)))
+        assert np.all(np.isfinite(r.data))
+    assert ankle.Model.from_osim(GAIT2392, knee_deg=60.0) != bare  # gastrocnemius origins move
+
+
+def test_from_osim_errors(tmp_path):
+    with pytest.raises(ankle.AnkleIOError, match="nope.osim"):
+        ankle.Model.from_osim(tmp_path / "nope.osim")
+    bad = tmp_path / "bad.osim"
+    bad.write_text("<OpenSimDocument><Model></OpenSim")
+    with pytest.raises(ankle.AnkleError):
+        ankle.Model.from_osim(bad)
+    with pytest.raises(ankle.InputError, match="knee_deg"):
+        ankle.Model.from_osim(GAIT2392, knee_deg=float("nan"))
 
 
 def test_missing_file_is_an_io_error(tmp_path):

@@ -102,11 +102,21 @@ impl PyModel {
 
     /// Import the right ankle complex of an OpenSim 4 model file (.osim): ankle and subtalar
     /// joints, talus and foot (toes welded), every crossing muscle with OpenSim's Thelen2003
-    /// curve set; femur points placed at `knee_deg` of knee flexion. No ligaments.
+    /// curve set; femur points placed at `knee_deg` of knee flexion. No ligaments, unless
+    /// `with_default_ligaments` copies the default model's 12 (sited on gait2392's bones).
     #[staticmethod]
-    #[pyo3(signature = (path, knee_deg = 0.0))]
-    fn from_osim(py: Python<'_>, path: std::path::PathBuf, knee_deg: f64) -> PyResult<Self> {
-        py.detach(|| Model::from_osim(&path, knee_deg))
+    #[pyo3(signature = (path, knee_deg = 0.0, with_default_ligaments = false))]
+    fn from_osim(
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        knee_deg: f64,
+        with_default_ligaments: bool,
+    ) -> PyResult<Self> {
+        let opts = ankle_core::osim::ImportOptions {
+            knee_deg,
+            with_default_ligaments,
+        };
+        py.detach(|| Model::from_osim_with(&path, &opts))
             .map(|inner| Self { inner })
             .map_err(|e| to_py(py, e))
     }

@@ -398,11 +398,20 @@ fn import_sources(
 impl Model {
     /// Import the right ankle complex of an OpenSim 4 model file (see [`crate::osim`]).
     pub fn from_osim(path: &std::path::Path, knee_deg: f64) -> Result<Model> {
+        let opts = ImportOptions {
+            knee_deg,
+            ..ImportOptions::default()
+        };
+        Model::from_osim_with(path, &opts)
+    }
+
+    /// [`Model::from_osim`] with every import option (e.g. the default model's ligaments).
+    pub fn from_osim_with(path: &std::path::Path, opts: &ImportOptions) -> Result<Model> {
         let text = std::fs::read_to_string(path).map_err(|e| AnkleError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
-        let (spec, _) = import(&text, knee_deg)?;
+        let (spec, _) = import_with(&text, opts)?;
         Model::from_spec(spec)
     }
 }
