@@ -177,7 +177,7 @@ impl Integrator for Radau5 {
         }
         // Zero once per integration: a structured Jacobian writes only its own entries, and a
         // reused workspace may hold another system's.
-        self.jac.fill(0.0);
+        self.jac.as_mut_slice().fill(0.0); // a memset (nalgebra's fill walks entry by entry)
         let mut st = Stats::default();
         let structure = sys.structure();
         self.e1.set_structure(structure.as_ref());
