@@ -40,9 +40,8 @@ def main(out: pathlib.Path) -> None:
     #    tibialis anterior half excited.
     t = np.linspace(0.0, 1.0, 101)
     moment = np.tile([5.0, 0.0, 0.0], (len(t), 1))
-    excitation = np.zeros((len(t), len(model.muscle_names)))
-    excitation[:, model.muscle_names.index("tib_ant")] = 0.5
-    fwd = ankle.simulate(model, t, excitation=excitation, moment=moment)
+    # Excitations by muscle name (the others stay at 0), or a (T, n_muscles) array.
+    fwd = ankle.simulate(model, t, excitation={"tib_ant": 0.5}, moment=moment)
     print(f"forward: final dorsiflexion {np.degrees(fwd['euler_x'][-1]):.1f}°, "
           f"tib_ant tendon force {fwd['tib_ant.tendon_force'][-1]:.0f} N, "
           f"{fwd.stats['steps']} steps")
@@ -74,10 +73,8 @@ def main(out: pathlib.Path) -> None:
     stiffness = rng.uniform(0.5, 2.0, n)
     strength = rng.uniform(0.5, 1.5, n)
     ts = np.linspace(0.0, 0.5, 51)
-    exc = np.zeros((len(ts), len(model.muscle_names)))
-    exc[:, model.muscle_names.index("tib_ant")] = 0.5
     sweep = ankle.simulate_batch(
-        model, ts, excitation=exc, method="rk45",
+        model, ts, excitation={"tib_ant": 0.5}, method="rk45",
         variants={"ligaments.*.elastic_a": stiffness,
                   "muscles.tib_ant.max_isometric_force": strength},
         progress=True,
