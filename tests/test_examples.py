@@ -92,3 +92,7 @@ def test_results_equal_cli(tmp_path, model):
         assert not differ, (
             f"{name}: columns differ from the CLI ({exe}; rebuild it if stale): {differ[:5]}"
         )
+        # SimulationResult.save writes the CLI's file byte for byte.
+        mine = tmp_path / f"{name}_py.csv"
+        expected.save(mine)
+        assert mine.read_bytes() == out.read_bytes(), name

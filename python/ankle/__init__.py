@@ -18,7 +18,7 @@ import importlib
 import warnings
 from typing import Any
 
-from . import batch, curves
+from . import batch, curves, files
 from ._ankle import Model, __version__, _simd_env_error, simd_build
 from .batch import BatchResult, prescribe_batch, simulate_batch
 from .errors import (
@@ -29,6 +29,7 @@ from .errors import (
     ModelError,
     NumericalError,
 )
+from .files import Table, read_table
 from .simulation import SimulationResult, prescribe, simulate
 
 __all__ = [
@@ -39,6 +40,8 @@ __all__ = [
     "prescribe",
     "simulate_batch",
     "prescribe_batch",
+    "read_table",
+    "Table",
     "batch",
     "curves",
     "plot",

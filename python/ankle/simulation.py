@@ -5,6 +5,7 @@ A run computes without the GIL; Ctrl-C stops it within 0.1 s (``KeyboardInterrup
 
 from __future__ import annotations
 
+import os
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -75,6 +76,13 @@ class SimulationResult:
 
     def __contains__(self, name: object) -> bool:
         return name in self._index
+
+    def save(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        """Write the table as ``ankle simulate -o path`` does: the angles repeated in degrees
+        (``qa_deg``, ..., ``euler_z_deg``), CSV, or OpenSim Storage for ``.sto``/``.mot`` (for
+        OpenSim's plotter), in shortest round-trip decimals, atomically.
+        :func:`ankle.read_table` reads it back."""
+        _ankle._save_result(os.fspath(path), self.columns, np.ascontiguousarray(self.data))
 
     @property
     def time(self) -> NDArray[np.float64]:

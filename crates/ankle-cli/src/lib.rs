@@ -1,11 +1,16 @@
-//! The parts of the CLI other front ends reuse: model selection and `reproduce`
-//! (the Python package calls it for `python -m ankle reproduce`).
+//! The parts of the CLI other front ends reuse: model selection, `reproduce` (the Python
+//! package calls it for `python -m ankle reproduce`) and the table files (CSV and OpenSim
+//! Storage read and written as the CLI does, for `ankle.read_table` and `SimulationResult.save`).
 
 use std::path::PathBuf;
 
 use ankle_core::{AnkleError, Model};
 
+pub mod io_csv;
+pub mod io_sto;
+pub mod output;
 pub mod reproduce;
+pub mod tables;
 
 /// Which model a command runs on.
 #[derive(clap::Args, Clone, Debug, Default)]

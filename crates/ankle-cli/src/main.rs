@@ -3,18 +3,15 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use ankle_cli::reproduce;
 pub use ankle_cli::ModelArgs;
+use ankle_cli::{io_csv, output, reproduce, tables};
 use clap::{Parser, Subcommand};
 
 mod args;
 mod batch;
-mod io_csv;
-mod io_sto;
 mod kinematics_cmd;
 mod manifest;
 mod model_cmd;
-mod output;
 mod progress;
 mod run;
 mod simulate_cmd;

@@ -25,7 +25,7 @@ impl Format {
     }
     /// From a file name: `.sto`/`.mot` → Storage, anything else CSV.
     pub fn of_path(p: &Path) -> Format {
-        if crate::trajectory::is_storage(p) {
+        if crate::tables::is_storage(p) {
             Format::Sto
         } else {
             Format::Csv
@@ -38,26 +38,50 @@ pub const DEGREE_COLUMNS: [&str; 5] = ["qa", "qs", "euler_x", "euler_y", "euler_
 
 /// The result table as written: the core's columns with the degree columns inserted.
 pub fn result_table(r: &SimulationResult) -> (Vec<String>, Vec<f64>) {
-    let w = r.columns.len();
+    with_degree_columns(&r.columns, &r.data)
+}
+
+/// `columns` and the row-major `data` under them, with the [`DEGREE_COLUMNS`] repeated in
+/// degrees after `euler_z` (or at the end).
+pub fn with_degree_columns(columns: &[String], data: &[f64]) -> (Vec<String>, Vec<f64>) {
+    let w = columns.len();
     let src: Vec<usize> = DEGREE_COLUMNS
         .iter()
-        .filter_map(|n| r.columns.iter().position(|c| c == n))
+        .filter_map(|n| columns.iter().position(|c| c == n))
         .collect();
-    let after = r
-        .columns
+    let after = columns
         .iter()
         .position(|c| c == "euler_z")
         .map_or(w, |i| i + 1);
-    let mut cols: Vec<String> = r.columns[..after].to_vec();
-    cols.extend(src.iter().map(|&i| format!("{}_deg", r.columns[i])));
-    cols.extend_from_slice(&r.columns[after..]);
-    let mut data = Vec::with_capacity(r.n_times * cols.len());
-    for row in r.data.chunks(w) {
-        data.extend_from_slice(&row[..after]);
-        data.extend(src.iter().map(|&i| row[i].to_degrees()));
-        data.extend_from_slice(&row[after..]);
+    let mut cols: Vec<String> = columns[..after].to_vec();
+    cols.extend(src.iter().map(|&i| format!("{}_deg", columns[i])));
+    cols.extend_from_slice(&columns[after..]);
+    let mut out = Vec::with_capacity(data.len() / w.max(1) * cols.len());
+    for row in data.chunks(w.max(1)) {
+        out.extend_from_slice(&row[..after]);
+        out.extend(src.iter().map(|&i| row[i].to_degrees()));
+        out.extend_from_slice(&row[after..]);
     }
-    (cols, data)
+    (cols, out)
+}
+
+/// Write a run's table to `path` as `ankle simulate -o path` writes it: the degree columns
+/// added, CSV or (for `.sto`/`.mot`) Storage named by the file stem, atomically.
+pub fn save_result(path: &Path, columns: &[String], data: &[f64]) -> Result<(), String> {
+    if columns.is_empty() || data.len() % columns.len() != 0 {
+        return Err(format!(
+            "{}: {} values do not fill rows of {} columns",
+            display(path),
+            data.len(),
+            columns.len()
+        ));
+    }
+    let (cols, rows) = with_degree_columns(columns, data);
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    write_atomic(path, &render(Format::of_path(path), &name, &cols, &rows))
 }
 
 /// The text of a result file.
@@ -91,4 +115,44 @@ pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
         let _ = std::fs::remove_file(&tmp);
         format!("{}: cannot write: {e}", display(path))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn degree_columns_follow_euler_z_row_by_row() {
+        let cols = names(&["time", "qa", "euler_z", "f"]);
+        let data = [0.0, 1.0, -0.5, 7.0, 0.1, 2.0, 0.25, 8.0];
+        let (c, d) = with_degree_columns(&cols, &data);
+        assert_eq!(
+            c,
+            names(&["time", "qa", "euler_z", "qa_deg", "euler_z_deg", "f"])
+        );
+        let deg = |v: f64| v.to_degrees();
+        let want = [0.0, 1.0, -0.5, deg(1.0), deg(-0.5), 7.0];
+        assert_eq!(&d[..6], &want);
+        assert_eq!(&d[6..], &[0.1, 2.0, 0.25, deg(2.0), deg(0.25), 8.0]);
+        // Without euler_z the degree columns go last.
+        let (c, _) = with_degree_columns(&names(&["time", "qs"]), &[0.0, 1.0]);
+        assert_eq!(c, names(&["time", "qs", "qs_deg"]));
+    }
+
+    #[test]
+    fn save_result_refuses_ragged_data_and_names_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("r.csv");
+        let e = save_result(&p, &names(&["time", "qa"]), &[0.0, 1.0, 2.0]).unwrap_err();
+        assert!(e.contains("r.csv") && e.contains("3 values"), "{e}");
+        assert!(!p.exists());
+        save_result(&p, &names(&["time", "qa"]), &[0.0, 1.0]).unwrap();
+        assert!(std::fs::read_to_string(&p)
+            .unwrap()
+            .starts_with("time,qa,qa_deg\n0,1,"));
+    }
 }

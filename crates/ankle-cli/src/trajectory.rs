@@ -1,14 +1,12 @@
 //! A trajectory file → the core's inputs: column names mapped to excitations, moments or a
 //! prescribed motion; the mode inferred from the columns; every error located in the file.
 
-use std::path::Path;
-
 use ankle_core::inputs::Inputs;
 use ankle_core::spec::Side;
 use ankle_core::Model;
 
-use crate::io_csv::{display, parse_csv, Table};
-use crate::io_sto::parse_sto;
+use crate::io_csv::Table;
+pub use crate::tables::{is_storage, read_table};
 
 /// Forward (inputs → motion) or prescribed motion (motion → required moments).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -66,28 +64,6 @@ impl Trajectory {
             None => self.source.clone(),
         }
     }
-}
-
-/// Read a CSV (`.csv`, `.txt`, anything else) or Storage (`.sto`, `.mot`) file.
-pub fn read_table(path: &Path) -> Result<Table, String> {
-    let source = display(path);
-    let bytes = std::fs::read(path).map_err(|e| format!("{source}: cannot read: {e}"))?;
-    let text = String::from_utf8(bytes).map_err(|_| format!("{source}: not UTF-8 text"))?;
-    if is_storage(path) {
-        parse_sto(&text, &source)
-    } else {
-        parse_csv(&text, &source)
-    }
-}
-
-pub fn is_storage(path: &Path) -> bool {
-    matches!(
-        path.extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase)
-            .as_deref(),
-        Some("sto" | "mot")
-    )
 }
 
 /// What one column means. `scale` converts the file's unit to radians.

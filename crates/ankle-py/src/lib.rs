@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 
 mod batch;
 mod curves;
+mod files;
 mod poll;
 mod reproduce;
 mod sim;
@@ -22,7 +23,11 @@ pub(crate) fn to_py(py: Python<'_>, e: AnkleError) -> PyErr {
         AnkleError::Numerical { .. } => "NumericalError",
         AnkleError::Io { .. } => "AnkleIOError",
     };
-    let msg = e.to_string();
+    py_error(py, class, e.to_string())
+}
+
+/// The `ankle.errors` exception `class` with `msg` (a `RuntimeError` if the package is absent).
+pub(crate) fn py_error(py: Python<'_>, class: &str, msg: String) -> PyErr {
     match py
         .import("ankle.errors")
         .and_then(|m| m.getattr(class))
@@ -400,5 +405,6 @@ fn _ankle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     curves::register(m)?;
     batch::register(m)?;
     reproduce::register(m)?;
+    files::register(m)?;
     Ok(())
 }

@@ -1,0 +1,56 @@
+"""Table files as the CLI reads and writes them: CSV and OpenSim Storage (``.sto``, ``.mot``).
+
+>>> t = ankle.read_table("data/examples/cli/ankle_motion.mot")  # doctest: +SKIP
+>>> np.radians(t["ankle_angle_r"]) if t.in_degrees else t["ankle_angle_r"]  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import os
+from typing import List, Optional, Union
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import _ankle
+
+__all__ = ["Table", "read_table"]
+
+
+class Table:
+    """A table file: ``columns``, ``data`` ``(n_rows, n_columns)``, ``table[name]`` one
+    column, and ``in_degrees`` from a Storage header (``None`` for CSV)."""
+
+    def __init__(
+        self, path: str, columns: List[str], data: NDArray[np.float64], in_degrees: Optional[bool]
+    ) -> None:
+        self.path = path
+        self.columns = list(columns)
+        self.data = data
+        self.in_degrees = in_degrees
+        self._index = dict(zip(self.columns, range(len(self.columns))))
+
+    def __getitem__(self, name: str) -> NDArray[np.float64]:
+        try:
+            return self.data[:, self._index[name]]
+        except KeyError:
+            raise KeyError(f"{self.path}: no column {name!r}; columns are {self.columns}") from None
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._index
+
+    def __len__(self) -> int:
+        return int(self.data.shape[0])
+
+    def __repr__(self) -> str:
+        return f"Table({self.path!r}: {self.data.shape[0]} rows × {len(self.columns)} columns)"
+
+
+def read_table(path: Union[str, "os.PathLike[str]"]) -> Table:
+    """Read a CSV (any extension but ``.sto``/``.mot``) or OpenSim Storage file as the CLI
+    does: ``#`` comments and blank lines skipped, every value a finite number. A missing file
+    raises :class:`ankle.AnkleIOError`; a bad value :class:`ankle.InputError` naming
+    ``file:line:column``."""
+    p = os.fspath(path)
+    columns, data, in_degrees = _ankle._read_table(p)
+    return Table(p, columns, data, in_degrees)
