@@ -192,9 +192,8 @@ def simulate(
     ``excitation``: ``(len(t), n_muscles)`` in [0, 1] in ``model.muscle_names`` order, or by
     name, ``{"tib_ant": 0.5}`` (a number or a ``(len(t),)`` array per muscle, the others at 0);
     ``moment``: ``(len(t), 3)`` N·m on the foot (anatomical axes). Both are piecewise linear in
-    time. The run starts at rest at joint
-    angles ``q0`` (rad, default neutral), or at the angles where moments balance
-    (``equilibrium=True``), or from a full ``initial_state``.
+    time. The run starts at rest at joint angles ``q0`` (rad, default neutral), or at the
+    angles where moments balance (``equilibrium=True``), or from a full ``initial_state``.
     ``method``: ``"implicit"`` (Radau IIA order 5) or ``"rk45"`` (Dormand–Prince); ``rtol``,
     ``atol``: integrator tolerances. Returns a :class:`SimulationResult` (its docstring lists
     every column and unit: angles rad, rates rad/s, moments N·m, tensions N, lengths m,
