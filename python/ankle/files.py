@@ -13,31 +13,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _ankle
+from .simulation import _Columns
 
 __all__ = ["Table", "read_table"]
 
 
-class Table:
+class Table(_Columns):
     """A table file: ``columns``, ``data`` ``(n_rows, n_columns)``, ``table[name]`` one
     column, and ``in_degrees`` from a Storage header (``None`` for CSV)."""
 
     def __init__(
         self, path: str, columns: List[str], data: NDArray[np.float64], in_degrees: Optional[bool]
     ) -> None:
+        super().__init__(columns, data, f"{path}: ")
         self.path = path
-        self.columns = list(columns)
-        self.data = data
         self.in_degrees = in_degrees
-        self._index = dict(zip(self.columns, range(len(self.columns))))
-
-    def __getitem__(self, name: str) -> NDArray[np.float64]:
-        try:
-            return self.data[:, self._index[name]]
-        except KeyError:
-            raise KeyError(f"{self.path}: no column {name!r}; columns are {self.columns}") from None
-
-    def __contains__(self, name: object) -> bool:
-        return name in self._index
 
     def __len__(self) -> int:
         return int(self.data.shape[0])

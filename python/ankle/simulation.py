@@ -23,7 +23,27 @@ __all__ = ["SimulationResult", "simulate", "prescribe", "Excitation"]
 Excitation = Union[ArrayLike, Mapping[str, ArrayLike]]
 
 
-class SimulationResult:
+class _Columns:
+    """``data`` (rows × columns) under the names ``columns``; ``self[name]`` is one column.
+    ``where`` starts the message of a missing name (e.g. the file)."""
+
+    def __init__(self, columns: List[str], data: NDArray[np.float64], where: str = "") -> None:
+        self.columns = list(columns)
+        self.data = data
+        self._where = where
+        self._index = dict(zip(self.columns, range(len(self.columns))))
+
+    def __getitem__(self, name: str) -> NDArray[np.float64]:
+        try:
+            return self.data[:, self._index[name]]
+        except KeyError:
+            raise KeyError(f"{self._where}no column {name!r}; columns are {self.columns}") from None
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._index
+
+
+class SimulationResult(_Columns):
     """Results at the requested times.
 
     ``data`` is a ``(n_times, n_columns)`` array; ``columns`` names its columns; ``r[name]`` is
@@ -62,20 +82,9 @@ class SimulationResult:
         stats: Dict[str, int],
         final_state: NDArray[np.float64],
     ) -> None:
-        self.columns = list(columns)
-        self.data = data
+        super().__init__(columns, data)
         self.stats = stats
         self.final_state = final_state
-        self._index = dict(zip(self.columns, range(len(self.columns))))
-
-    def __getitem__(self, name: str) -> NDArray[np.float64]:
-        try:
-            return self.data[:, self._index[name]]
-        except KeyError:
-            raise KeyError(f"no column {name!r}; columns are {self.columns}") from None
-
-    def __contains__(self, name: object) -> bool:
-        return name in self._index
 
     def save(self, path: Union[str, "os.PathLike[str]"]) -> None:
         """Write the table as ``ankle simulate -o path`` does: the angles repeated in degrees
