@@ -21,9 +21,9 @@ fn poll(
     py.check_signals()
 }
 
-/// Run `work` on a worker thread without the GIL. `progress(finished(), total)` is called (if
-/// given) before it starts, every [`POLL`] while it runs and once it has returned; each call
-/// also checks for Ctrl-C. The first exception there (KeyboardInterrupt, or the callback's
+/// Run `work` on a worker thread of rayon's global pool, without the GIL.
+/// `progress(finished(), total)` is called (if given) before it starts, every [`POLL`] while
+/// it runs and once it has returned; each call also checks for Ctrl-C. The first exception there (KeyboardInterrupt, or the callback's
 /// own) calls `cancel` and is returned once `work` has returned. Work that ends within one
 /// poll takes the GIL only for the calls before and after.
 pub fn run_polled<T: Send>(
@@ -39,8 +39,9 @@ pub fn run_polled<T: Send>(
     poll(py, progress, finished(), total)?;
     let (out, interrupted) = py.detach(|| {
         let (done_tx, done_rx) = mpsc::channel();
-        std::thread::scope(|scope| {
-            scope.spawn(move || {
+        // On rayon's warm pool, not a fresh thread: spawning one cost ~55 µs per call here.
+        rayon::in_place_scope(|scope| {
+            scope.spawn(move |_| {
                 // The receiver lives until this thread is joined.
                 let _ = done_tx.send(work());
             });
