@@ -6,6 +6,7 @@ A run computes without the GIL; Ctrl-C stops it within 0.1 s (``KeyboardInterrup
 from __future__ import annotations
 
 import os
+from collections import abc
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -138,7 +139,7 @@ def _excitation(
     model: _ankle.Model, excitation: Optional[Excitation], n_times: int, batch: bool = False
 ) -> Optional[ArrayLike]:
     """An :data:`Excitation` mapping as the array the core reads; anything else as it is."""
-    if not isinstance(excitation, Mapping):
+    if not isinstance(excitation, abc.Mapping):
         return excitation
     names = list(model.muscle_names)
     columns: Dict[int, NDArray[np.float64]] = {}
