@@ -3,6 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 
 import ankle
 from conftest import LIGAMENTS, inputs
@@ -323,6 +326,29 @@ def test_excitation_by_muscle_name_equals_the_array(model):
     p2 = ankle.prescribe(model, t, qa=qa, qs=0 * t, excitation=by_name)
     assert np.array_equal(p1.data, p2.data)
     assert np.array_equal(ankle.simulate(model, t, excitation={}).data, ankle.simulate(model, t).data)
+
+
+@given(st.data())
+def test_excitation_by_name_is_the_array_with_those_columns(model, data):
+    """Any subset of muscles, each a number, a (T,) or (batches) an (N, T) array, becomes the
+    array with exactly those columns set and the others 0."""
+    from ankle.simulation import _excitation
+
+    names = model.muscle_names
+    n_t, n_traj = data.draw(st.integers(1, 6)), data.draw(st.integers(1, 3))
+    chosen = data.draw(st.lists(st.sampled_from(names), unique=True, max_size=len(names)))
+    unit = st.floats(0.0, 1.0)
+    given_ = {}
+    for name in chosen:
+        shape = data.draw(st.sampled_from([(), (n_t,), (n_traj, n_t)]))
+        value = hnp.arrays(np.float64, shape, elements=unit) if shape else unit
+        given_[name] = data.draw(value)
+    out = np.asarray(_excitation(model, given_, n_t, batch=True))
+    batched = any(np.ndim(v) == 2 for v in given_.values())
+    assert out.shape == ((n_traj,) if batched else ()) + (n_t, len(names))
+    for j, name in enumerate(names):
+        want = np.broadcast_to(given_.get(name, 0.0), out.shape[:-1])
+        assert np.array_equal(out[..., j], want), name
 
 
 def test_excitation_by_name_errors(model):
