@@ -96,3 +96,26 @@ def test_results_equal_cli(tmp_path, model):
         mine = tmp_path / f"{name}_py.csv"
         expected.save(mine)
         assert mine.read_bytes() == out.read_bytes(), name
+
+
+def test_python_docs_name_only_what_exists():
+    """Every `ankle.<name>` and `m.<name>` / `r.<name>` / `b.<name>` / `t.<name>` that
+    docs/python.md mentions exists on the package, Model, the results or Table."""
+    import re
+
+    text = (EXAMPLES.parent / "docs" / "python.md").read_text()
+    m = ankle.Model.default()
+    times = [0.0, 0.01]
+    owners = {"m": m, "r": ankle.simulate(m, times), "b": ankle.simulate_batch(m, times, n=1),
+              "t": ankle.read_table(EXAMPLES.parent / "data" / "examples" / "cli" / "ankle_motion.mot")}
+    seen = 0
+    for dotted in set(re.findall(r"`(ankle(?:\.\w+)+)", text)):
+        obj = ankle
+        for part in dotted.split(".")[1:]:
+            assert hasattr(obj, part), f"docs/python.md names {dotted}, which does not exist"
+            obj = getattr(obj, part)
+        seen += 1
+    for owner, name in set(re.findall(r"`(m|r|b|t)\.(\w+)", text)):
+        assert hasattr(owners[owner], name), f"docs/python.md names {owner}.{name}"
+        seen += 1
+    assert seen > 40  # the page was read
