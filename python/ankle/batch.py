@@ -190,12 +190,8 @@ class BatchResult:
 
 
 # ------------------------------------------------------------------------------ validation
-# Shared with the single runs: real numbers only, as C-contiguous float64.
-_f64 = _real_array
-
-
 def _times(t: ArrayLike) -> NDArray[np.float64]:
-    a = _f64(t, "t")
+    a = _real_array(t, "t")
     if a is None:
         raise InputError("input `t`: the output times are required")
     return a
@@ -234,7 +230,7 @@ def _variants(variants: Optional[Mapping[str, ArrayLike]]) -> Optional[Dict[str,
     for k, v in variants.items():
         if not isinstance(k, str):
             raise InputError(f"input `variants`: keys must be parameter paths (str), got {k!r}")
-        a = _f64(v, f'variants["{k}"]')
+        a = _real_array(v, f'variants["{k}"]')
         assert a is not None
         out[k] = a
     return out
@@ -308,9 +304,9 @@ def simulate_batch(
         d = _ankle._simulate_batch(
             model,
             tt,
-            _f64(_excitation(model, excitation, tt.size, batch=True), "excitation"),
-            _f64(moment, "moment"),
-            _f64(q0, "q0"),
+            _real_array(_excitation(model, excitation, tt.size, batch=True), "excitation"),
+            _real_array(moment, "moment"),
+            _real_array(q0, "q0"),
             _variants(variants),
             _count(n, "n"),
             _threads(threads),
@@ -365,10 +361,10 @@ def prescribe_batch(
         d = _ankle._prescribe_batch(
             model,
             tt,
-            _f64(qa, "qa"),
-            _f64(qs, "qs"),
-            _f64(euler, "euler"),
-            _f64(_excitation(model, excitation, tt.size, batch=True), "excitation"),
+            _real_array(qa, "qa"),
+            _real_array(qs, "qs"),
+            _real_array(euler, "euler"),
+            _real_array(_excitation(model, excitation, tt.size, batch=True), "excitation"),
             _variants(variants),
             _count(n, "n"),
             _threads(threads),

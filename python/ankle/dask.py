@@ -23,7 +23,7 @@ from . import _ankle
 from . import batch as _batch
 from .batch import BatchResult
 from .errors import InputError
-from .simulation import Excitation, _excitation
+from .simulation import Excitation, _excitation, _real_array
 
 __all__ = ["simulate_batch", "prescribe_batch"]
 
@@ -89,7 +89,7 @@ def _run(
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
         raise InputError(f"input `chunk_size`: must be a positive integer, got {chunk_size!r}")
     local = _batch.simulate_batch if kind == "simulate" else _batch.prescribe_batch
-    arr = {k: (_batch._f64(a, k), nd) for k, (a, nd) in arrays.items()}
+    arr = {k: (_real_array(a, k), nd) for k, (a, nd) in arrays.items()}
     var = _batch._variants(variants) or {}
     all_arrays: Dict[str, Tuple[Optional[NDArray[np.float64]], int]] = dict(arr)
     for k, fv in var.items():

@@ -92,7 +92,7 @@ class SimulationResult(_Columns):
         (``qa_deg``, ..., ``euler_z_deg``), CSV, or OpenSim Storage for ``.sto``/``.mot`` (for
         OpenSim's plotter), in shortest round-trip decimals, atomically.
         :func:`ankle.read_table` reads it back."""
-        _ankle._save_result(os.fspath(path), self.columns, np.ascontiguousarray(self.data))
+        _ankle._save_result(os.fspath(path), self.columns, self.data)
 
     @property
     def time(self) -> NDArray[np.float64]:

@@ -4,8 +4,6 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use ankle_core::simulate::SimulationResult;
-
 use crate::io_csv::{display, to_csv};
 use crate::io_sto::to_sto;
 
@@ -36,11 +34,6 @@ impl Format {
 /// Angle columns (rad) that are repeated in degrees, as `<name>_deg`, after `euler_z`.
 pub const DEGREE_COLUMNS: [&str; 5] = ["qa", "qs", "euler_x", "euler_y", "euler_z"];
 
-/// The result table as written: the core's columns with the degree columns inserted.
-pub fn result_table(r: &SimulationResult) -> (Vec<String>, Vec<f64>) {
-    with_degree_columns(&r.columns, &r.data)
-}
-
 /// `columns` and the row-major `data` under them, with the [`DEGREE_COLUMNS`] repeated in
 /// degrees after `euler_z` (or at the end).
 pub fn with_degree_columns(columns: &[String], data: &[f64]) -> (Vec<String>, Vec<f64>) {
@@ -65,9 +58,14 @@ pub fn with_degree_columns(columns: &[String], data: &[f64]) -> (Vec<String>, Ve
     (cols, out)
 }
 
-/// Write a run's table to `path` as `ankle simulate -o path` writes it: the degree columns
-/// added, CSV or (for `.sto`/`.mot`) Storage named by the file stem, atomically.
-pub fn save_result(path: &Path, columns: &[String], data: &[f64]) -> Result<(), String> {
+/// Write a run's table (`columns` over row-major `data`) to `path` as every result file is
+/// written: the degree columns added, in `format` (Storage named by the file stem), atomically.
+pub fn save_result(
+    path: &Path,
+    format: Format,
+    columns: &[String],
+    data: &[f64],
+) -> Result<(), String> {
     if columns.is_empty() || data.len() % columns.len() != 0 {
         return Err(format!(
             "{}: {} values do not fill rows of {} columns",
@@ -81,7 +79,7 @@ pub fn save_result(path: &Path, columns: &[String], data: &[f64]) -> Result<(), 
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    write_atomic(path, &render(Format::of_path(path), &name, &cols, &rows))
+    write_atomic(path, &render(format, &name, &cols, &rows))
 }
 
 /// The text of a result file.
@@ -147,10 +145,11 @@ mod tests {
     fn save_result_refuses_ragged_data_and_names_the_file() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("r.csv");
-        let e = save_result(&p, &names(&["time", "qa"]), &[0.0, 1.0, 2.0]).unwrap_err();
+        let e =
+            save_result(&p, Format::Csv, &names(&["time", "qa"]), &[0.0, 1.0, 2.0]).unwrap_err();
         assert!(e.contains("r.csv") && e.contains("3 values"), "{e}");
         assert!(!p.exists());
-        save_result(&p, &names(&["time", "qa"]), &[0.0, 1.0]).unwrap();
+        save_result(&p, Format::Csv, &names(&["time", "qa"]), &[0.0, 1.0]).unwrap();
         assert!(std::fs::read_to_string(&p)
             .unwrap()
             .starts_with("time,qa,qa_deg\n0,1,"));

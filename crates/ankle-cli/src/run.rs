@@ -13,7 +13,7 @@ use ankle_core::system::StateLayout;
 use ankle_core::{AnkleError, Model};
 
 use crate::io_csv::{display, fmt_num, is_skippable, parse_num};
-use crate::output::{render, result_table, write_atomic, Format};
+use crate::output::{save_result, Format};
 use crate::summary::{Peaks, Record, Status};
 use crate::trajectory::{from_table, read_table, Mode, MotionSpec, Trajectory};
 
@@ -202,13 +202,7 @@ fn write_result(
     result: &SimulationResult,
     rec: &mut Record,
 ) -> Result<(), String> {
-    let (cols, data) = result_table(result);
-    let name = job
-        .output
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    write_atomic(&job.output, &render(job.opts.format, &name, &cols, &data))?;
+    save_result(&job.output, job.opts.format, &result.columns, &result.data)?;
     rec.n_times = result.n_times;
     rec.stats = Some(result.stats);
     rec.peaks = Some(Peaks::of(

@@ -8,8 +8,13 @@ use crate::io_sto::parse_sto;
 
 /// Read a CSV (`.csv`, `.txt`, anything else) or Storage (`.sto`, `.mot`) file.
 pub fn read_table(path: &Path) -> Result<Table, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: cannot read: {e}", display(path)))?;
+    parse_table(path, bytes)
+}
+
+/// The table in a file's `bytes`, read by the file's extension (errors name `path`).
+pub fn parse_table(path: &Path, bytes: Vec<u8>) -> Result<Table, String> {
     let source = display(path);
-    let bytes = std::fs::read(path).map_err(|e| format!("{source}: cannot read: {e}"))?;
     let text = String::from_utf8(bytes).map_err(|_| format!("{source}: not UTF-8 text"))?;
     if is_storage(path) {
         parse_sto(&text, &source)
@@ -18,6 +23,7 @@ pub fn read_table(path: &Path) -> Result<Table, String> {
     }
 }
 
+/// Whether `path` names an OpenSim Storage file (`.sto`, `.mot`, any case).
 pub fn is_storage(path: &Path) -> bool {
     matches!(
         path.extension()

@@ -2,33 +2,13 @@
 
 use std::path::PathBuf;
 
-use ankle_cli::io_csv::{display, parse_csv, Table};
-use ankle_cli::io_sto::parse_sto;
-use ankle_cli::output::save_result;
-use ankle_cli::tables::is_storage;
+use ankle_cli::io_csv::display;
+use ankle_cli::output::{save_result, Format};
+use ankle_cli::tables::parse_table;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 use crate::py_error;
-
-/// Why a table could not be had: the file system's or the text's fault.
-enum Failure {
-    Io(String),
-    Text(String),
-}
-
-fn read(path: &std::path::Path) -> Result<Table, Failure> {
-    let source = display(path);
-    let bytes =
-        std::fs::read(path).map_err(|e| Failure::Io(format!("{source}: cannot read: {e}")))?;
-    let text =
-        String::from_utf8(bytes).map_err(|_| Failure::Text(format!("{source}: not UTF-8 text")))?;
-    if is_storage(path) {
-        parse_sto(&text, &source).map_err(Failure::Text)
-    } else {
-        parse_csv(&text, &source).map_err(Failure::Text)
-    }
-}
 
 /// A table for Python: column names, the rows × columns values, the Storage `inDegrees`.
 type PyTable<'py> = (Vec<String>, Bound<'py, PyArray2<f64>>, Option<bool>);
@@ -37,10 +17,17 @@ type PyTable<'py> = (Vec<String>, Bound<'py, PyArray2<f64>>, Option<bool>);
 /// it (`#` comments and blank lines skipped; `in_degrees` from a Storage header, else None).
 #[pyfunction]
 fn _read_table<'py>(py: Python<'py>, path: PathBuf) -> PyResult<PyTable<'py>> {
-    let table = py.detach(|| read(&path)).map_err(|f| match f {
-        Failure::Io(m) => py_error(py, "AnkleIOError", m),
-        Failure::Text(m) => py_error(py, "InputError", m),
+    // The file system's trouble is an I/O error, the text's an input error.
+    let bytes = py.detach(|| std::fs::read(&path)).map_err(|e| {
+        py_error(
+            py,
+            "AnkleIOError",
+            format!("{}: cannot read: {e}", display(&path)),
+        )
     })?;
+    let table = py
+        .detach(|| parse_table(&path, bytes))
+        .map_err(|m| py_error(py, "InputError", m))?;
     let (rows, width) = (table.rows.len(), table.columns.len());
     let flat: Vec<f64> = table.rows.into_iter().flatten().collect();
     let data = PyArray1::from_vec(py, flat).reshape([rows, width])?;
@@ -66,7 +53,7 @@ fn _save_result(
         return Err(py_error(py, "InputError", msg));
     }
     let values: Vec<f64> = data.as_array().iter().copied().collect();
-    py.detach(|| save_result(&path, &columns, &values))
+    py.detach(|| save_result(&path, Format::of_path(&path), &columns, &values))
         .map_err(|m| py_error(py, "AnkleIOError", m))
 }
 

@@ -23,9 +23,10 @@ fn poll(
 
 /// Run `work` on a worker thread of rayon's global pool, without the GIL.
 /// `progress(finished(), total)` is called (if given) before it starts, every [`POLL`] while
-/// it runs and once it has returned; each call also checks for Ctrl-C. The first exception there (KeyboardInterrupt, or the callback's
-/// own) calls `cancel` and is returned once `work` has returned. Work that ends within one
-/// poll takes the GIL only for the calls before and after.
+/// it runs and once it has returned; each call also checks for Ctrl-C. The first exception
+/// there (KeyboardInterrupt, or the callback's own) calls `cancel` and is returned once
+/// `work` has returned. Work that ends within one poll takes the GIL only for the calls
+/// before and after.
 pub fn run_polled<T: Send>(
     py: Python<'_>,
     progress: Option<Bound<'_, PyAny>>,
