@@ -42,6 +42,19 @@ fn jacobian_reuse_threshold(rtol: f64) -> f64 {
     }
 }
 const SAFE: f64 = 0.9;
+/// Exponent of the step-size controller. Hairer's 1/4 matches the order-3 embedded estimate,
+/// O(h^4) as h → 0; at ordinary tolerances the steps are long enough that it grows as h^4
+/// to h^6 (case b), so 1/4 overshot: 7 of 9 steps out of the LU hold window were rejected,
+/// each costing a Jacobian and an LU pair. There it is 1/5 (a gain of 0.8): −1.7 to −3.4 % of
+/// the instructions over the four benchmark families (docs/decisions.md). Tight tolerances
+/// take short steps, where the estimate is close to h^4.
+fn controller_exponent(rtol: f64) -> f64 {
+    if rtol < 1e-6 {
+        0.25
+    } else {
+        0.2
+    }
+}
 /// Bounds of 1/(hnew/h): hnew/h in [0.2, 8].
 const FACL: f64 = 5.0;
 const FACR: f64 = 0.125;
@@ -208,6 +221,7 @@ impl Integrator for Radau5 {
         let (mut first, mut reject, mut fresh, mut caljac) = (true, false, true, false);
         let thet = jacobian_reuse_threshold(o.rtol);
         let hold_window = lu_hold_window(o.rtol);
+        let exponent = controller_exponent(o.rtol);
         self.reuse_threshold = thet;
         let (mut faccon, mut theta) = (1.0, thet);
         let (mut hacc, mut erracc) = (h, 1e-2);
@@ -324,7 +338,7 @@ impl Integrator for Radau5 {
 
             let err = self.error_estimate(sys, x, h, first || reject || fresh, &mut st);
             let fac = SAFE.min(cfac / (newt + 2 * NIT) as f64);
-            let mut quot = (err.powf(0.25) / fac).clamp(FACR, FACL);
+            let mut quot = (err.powf(exponent) / fac).clamp(FACR, FACL);
             let mut hnew = h / quot;
             if err.is_nan() || err >= 1.0 {
                 st.rejected += 1;
@@ -372,7 +386,7 @@ impl Integrator for Radau5 {
             if st.accepted > 1 {
                 // Gustafsson's predictive controller.
                 let facgus =
-                    ((hacc / h) * (err * err / erracc).powf(0.25) / SAFE).clamp(FACR, FACL);
+                    ((hacc / h) * (err * err / erracc).powf(exponent) / SAFE).clamp(FACR, FACL);
                 quot = quot.max(facgus);
                 hnew = h / quot;
             }
