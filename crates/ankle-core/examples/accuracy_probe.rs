@@ -3,11 +3,13 @@
 //! `cargo run --release -p ankle-core --example accuracy_probe [rtol] [atol] [spread]`; with
 //! `OSIM=1` on the imported gait2392 ankle (others at 0.01) instead of the default model.
 //! `spread`: the implicit method only, over ten TA levels 0.3-0.7 (median and largest error,
-//! total RHS), since one run's error moves by an order of magnitude with its step sequence.
+//! total RHS), since one run's error moves by an order of magnitude with its step sequence,
+//! and the largest error of any output column relative to that column's largest value (the
+//! muscles' forces can move where qa does not).
 mod common;
 
 use ankle_core::integrate::Method;
-use ankle_core::simulate::{simulate, InitialState};
+use ankle_core::simulate::{simulate, InitialState, SimulationResult};
 use common::*;
 
 fn main() {
@@ -33,21 +35,34 @@ fn main() {
         &[Method::Implicit, Method::Rk45]
     };
     for &method in methods {
-        let (mut errs, mut rhs) = (Vec::new(), 0);
+        let (mut errs, mut worst, mut rhs) = (Vec::new(), Vec::new(), 0);
         for &ta in &levels {
             let (x0, inputs) = case_b(&m, rest, ta);
             let run = |method, rtol, atol| {
                 let o = options(method, rtol, atol, InitialState::Given(x0.clone()));
                 simulate(&m, &inputs, &t, &o).unwrap()
             };
-            let qa_ref = run(Method::Implicit, 1e-11, 1e-11).column("qa").unwrap();
+            let reference = run(Method::Implicit, 1e-11, 1e-11);
             let r = run(method, rtol, atol);
-            let qa = r.column("qa").unwrap();
-            let err = qa
-                .iter()
-                .zip(&qa_ref)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
+            let err = largest_difference(&r, &reference, "qa");
+            // qa alone hides the muscles: also every column, relative to its largest value.
+            worst.push(
+                r.columns
+                    .iter()
+                    .map(|c| {
+                        let scale = reference
+                            .column(c)
+                            .unwrap()
+                            .iter()
+                            .fold(0.0, |s: f64, v| s.max(v.abs()));
+                        (
+                            largest_difference(&r, &reference, c) / scale.max(1e-12),
+                            c.clone(),
+                        )
+                    })
+                    .max_by(|a, b| a.0.total_cmp(&b.0))
+                    .unwrap(),
+            );
             if !spread {
                 println!("{method}: max |qa - ref| = {err:.2e} rad; {:?}", r.stats);
             }
@@ -56,12 +71,28 @@ fn main() {
         }
         if spread {
             errs.sort_by(f64::total_cmp);
+            worst.sort_by(|a, b| a.0.total_cmp(&b.0));
             println!(
                 "{method} rtol {rtol:e} atol {atol:e}: |qa - ref| median {:.2e}, max {:.2e} rad over {} runs; {rhs} RHS",
                 errs[errs.len() / 2],
                 errs[errs.len() - 1],
                 errs.len()
             );
+            println!(
+                "  worst column / its largest value: median {:.2e}, max {:.2e} ({})",
+                worst[worst.len() / 2].0,
+                worst[worst.len() - 1].0,
+                worst[worst.len() - 1].1
+            );
         }
     }
+}
+
+/// Largest |a − b| of one output column over the output times.
+fn largest_difference(a: &SimulationResult, b: &SimulationResult, column: &str) -> f64 {
+    let (x, y) = (a.column(column).unwrap(), b.column(column).unwrap());
+    x.iter()
+        .zip(&y)
+        .map(|(p, q)| (p - q).abs())
+        .fold(0.0, f64::max)
 }
