@@ -12,8 +12,8 @@ use nalgebra::{Complex, DMatrix};
 
 use super::linalg::{ComplexLu, RealLu};
 use super::{
-    all_finite, failure, fit_step, float_below, h_floor, validate, Course, Integrator, OdeSystem,
-    Options, Problem, Stats, Switches,
+    all_finite, failure, fit_step, float_below, h_floor, locates_kinks, validate, Course,
+    Integrator, OdeSystem, Options, Problem, Stats, Switches,
 };
 use crate::error::{IntegrationFailure, Result};
 use crate::simd::Simd;
@@ -46,10 +46,11 @@ const SAFE: f64 = 0.9;
 /// O(h^4) as h → 0; at ordinary tolerances the steps are long enough that it grows as h^4
 /// to h^6 (case b), so 1/4 overshot: 7 of 9 steps out of the LU hold window were rejected,
 /// each costing a Jacobian and an LU pair. There it is 1/5 (a gain of 0.8): −1.7 to −3.4 % of
-/// the instructions over the four benchmark families (docs/decisions.md). Tight tolerances
-/// take short steps, where the estimate is close to h^4.
+/// the instructions over the four benchmark families (docs/decisions.md). Where kinks are
+/// located the steps are short and the estimate close to h^4, and with 1/5 a redone step
+/// ended short of its kink instead of just past it, so there it stays 1/4.
 fn controller_exponent(rtol: f64) -> f64 {
-    if rtol < 1e-6 {
+    if locates_kinks(rtol) {
         0.25
     } else {
         0.2
@@ -228,7 +229,7 @@ impl Integrator for Radau5 {
         let (mut nsing, mut nonfinite) = (0usize, 0usize);
         let mut cause = Cause::None;
         let mut next = Next::Jacobian;
-        let mut switches = Switches::new(sys, super::locates_kinks(o.rtol));
+        let mut switches = Switches::new(sys, locates_kinks(o.rtol));
         switches.start(sys, x, &self.y);
         // True while the step is the retry that ends just past a located kink.
         let mut at_event = false;
