@@ -417,8 +417,13 @@ def test_prescribe_by_euler_equals_prescribe_by_joint_angles(model):
     t = np.linspace(0, 1, 41)
     qa = 0.3 * np.sin(2 * np.pi * t) - 0.1
     qs = 0.2 * t
-    p = ankle.prescribe(model, t, qa=qa, qs=qs)
-    pe = ankle.prescribe(model, t, euler=model.euler_xyz(qa, qs))
+    # Tight integration, so the comparison sees the inverse kinematics, not the solver: at the
+    # default rtol 1e-6 the two runs differ by the round-off of IK's angles (1e-16) amplified
+    # to ~1e-5 N in the near-slack tibialis anterior tendon, whose own integration error there
+    # is ~1.6e-3 N; at 1e-8 they agree to 1/40 of the tolerance below.
+    tight = dict(rtol=1e-8, atol=1e-10)
+    p = ankle.prescribe(model, t, qa=qa, qs=qs, **tight)
+    pe = ankle.prescribe(model, t, euler=model.euler_xyz(qa, qs), **tight)
     assert pe.columns == p.columns
     np.testing.assert_allclose(pe["qa"], qa, atol=1e-9)
     np.testing.assert_allclose(pe["qs"], qs, atol=1e-9)

@@ -18,6 +18,10 @@ import importlib
 import warnings
 from typing import Any
 
+from . import _cpu
+
+_cpu.check()  # before anything loads the compiled module: name a missing CPU feature
+
 from . import batch, curves, files
 from ._ankle import Model, __version__, _simd_env_error, simd_build
 from .batch import BatchResult, prescribe_batch, simulate_batch

@@ -151,6 +151,11 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    let missing = ankle_core::cpu::missing_features();
+    if !missing.is_empty() {
+        eprintln!("error: {}", ankle_core::cpu::requirement_error(&missing));
+        return ExitCode::from(2);
+    }
     let cli = Cli::parse();
     if let Err(why) = ankle_core::simd::env_build() {
         // The build changes only the speed of identical results, so a typo warns, not fails.

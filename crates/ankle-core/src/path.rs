@@ -7,6 +7,7 @@
 
 use nalgebra::Vector3;
 
+use crate::cpu::mul_add;
 use crate::kinematics::{transform_point, Pose};
 use crate::model::Path;
 use crate::simd::Simd;
@@ -29,7 +30,7 @@ impl PathKinematics {
         [-self.dl_dq[0], -self.dl_dq[1]]
     }
     pub fn lengthening_speed(&self, qdot: [f64; 2]) -> f64 {
-        self.dl_dq[0] * qdot[0] + self.dl_dq[1] * qdot[1]
+        mul_add(self.dl_dq[1], qdot[1], self.dl_dq[0] * qdot[0])
     }
 }
 
@@ -233,7 +234,7 @@ impl PathTable {
 
     /// Kinematics of every element at `pose` about `reference_point`, into `out` (one per
     /// element, in table order). Runs the AVX2 build of the same code where the CPU has it
-    /// (no fused multiply-add, so the results are bit for bit the same).
+    /// (the same operations, so the results are bit for bit the same).
     pub fn evaluate(
         &mut self,
         pose: &Pose,
@@ -381,7 +382,11 @@ impl Rigid {
         let mut out = [[0.0; LANES]; 3];
         for (k, o) in out.iter_mut().enumerate() {
             for l in 0..LANES {
-                o[l] = m[k][0] * p[0][l] + m[k][1] * p[1][l] + m[k][2] * p[2][l] + t[k];
+                o[l] = mul_add(
+                    m[k][2],
+                    p[2][l],
+                    mul_add(m[k][1], p[1][l], mul_add(m[k][0], p[0][l], t[k])),
+                );
             }
         }
         out
@@ -418,7 +423,7 @@ fn span_kernel<const MOVING_PROXIMAL: bool, const ANKLE: bool, const SUBTALAR: b
     let sign = if MOVING_PROXIMAL { 0.0 } else { -1.0 };
     for i in 0..LANES {
         let s = [0, 1, 2].map(|k| pb[k][i] - pa[k][i]);
-        let len_squared = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+        let len_squared = mul_add(s[2], s[2], mul_add(s[1], s[1], s[0] * s[0]));
         let len = len_squared.sqrt();
         // √x / x: the division runs alongside the square root instead of after it.
         let inv = len * (1.0 / len_squared);
@@ -426,19 +431,19 @@ fn span_kernel<const MOVING_PROXIMAL: bool, const ANKLE: bool, const SUBTALAR: b
         // The tension pulls the distal end back along −e: its moment about r is −(pb − r) × e.
         let b = [pb[0][i] - r.x, pb[1][i] - r.y, pb[2][i] - r.z];
         let mb = [
-            b[1] * e[2] - b[2] * e[1],
-            b[2] * e[0] - b[0] * e[2],
-            b[0] * e[1] - b[1] * e[0],
+            mul_add(b[1], e[2], -b[2] * e[1]),
+            mul_add(b[2], e[0], -b[0] * e[2]),
+            mul_add(b[0], e[1], -b[1] * e[0]),
         ];
         // ∂l/∂q_j = u_j·(b × e) + w_j·e = (s·(u_j × b + w_j)) / l: formed before the square
         // root is ready, then one product with 1/l (not a chain through e and b × e).
         let rate = |u: &Vector3<f64>, w: &Vector3<f64>| {
             let g = [
-                u.y * b[2] - u.z * b[1] + w.x,
-                u.z * b[0] - u.x * b[2] + w.y,
-                u.x * b[1] - u.y * b[0] + w.z,
+                mul_add(u.y, b[2], mul_add(-u.z, b[1], w.x)),
+                mul_add(u.z, b[0], mul_add(-u.x, b[2], w.y)),
+                mul_add(u.x, b[1], mul_add(-u.y, b[0], w.z)),
             ];
-            ((s[0] * g[0] + s[1] * g[1]) + s[2] * g[2]) * inv
+            mul_add(s[2], g[2], mul_add(s[1], g[1], s[0] * g[0])) * inv
         };
         o.length[i] = len;
         o.dl_dqa[i] = if ANKLE { rate(&ua, &wa) } else { 0.0 };
@@ -456,7 +461,8 @@ mod tests {
     use crate::kinematics::pose;
     use crate::Model;
 
-    /// Every build runs the same operations without fused multiply-add: bit for bit equal,
+    /// Every build runs the same operations (fused multiply-adds are `cpu::mul_add`, the same
+    /// in each): bit for bit equal,
     /// with or without the unit moments.
     #[test]
     fn every_simd_build_agrees_bit_for_bit() {

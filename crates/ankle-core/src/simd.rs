@@ -1,7 +1,8 @@
 //! Which build of the lane kernels (muscles, element paths) and of Radau's state-length loops
 //! runs: AVX-512, AVX2 or portable.
-//! All three run the same operations without fused multiply-add, so their results are bit for
-//! bit the same; the wider builds only keep more values in registers.
+//! All three run the same operations (a fused multiply-add is [`crate::cpu::mul_add`], fused or
+//! not for the whole binary, never per build), so their results are bit for bit the same; the
+//! wider builds only keep more values in registers.
 
 use std::sync::atomic::{AtomicU8, Ordering};
 

@@ -395,6 +395,12 @@ fn _simd_env_error() -> Option<String> {
     ankle_core::simd::env_build().err()
 }
 
+/// The x86-64 features this module was compiled to use, comma-separated and NUL-padded.
+/// `ankle/_cpu.py` reads it through ctypes before the import runs any of this module's code,
+/// so a CPU without them gets an ImportError naming them, not an illegal instruction.
+#[no_mangle]
+pub static ANKLE_COMPILED_X86_FEATURES: [u8; 160] = ankle_core::cpu::compiled_feature_list();
+
 #[pymodule]
 fn _ankle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyModel>()?;

@@ -3,6 +3,8 @@
 //! dense grid), in about two thirds of the system library's instructions: they run ~36
 //! times per right-hand side (glibc's `exp` also goes through an errno wrapper).
 
+use crate::cpu::mul_add;
+
 /// 1.5·2⁵²: adding it rounds a double of magnitude < 2⁵¹ to an integer, in the low bits.
 const ROUNDING: f64 = 6_755_399_441_055_744.0;
 const INV_LN2: f64 = std::f64::consts::LOG2_E;
@@ -43,12 +45,12 @@ fn half_power_of_two(shifted: f64) -> f64 {
 fn reduce<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
     let mut shifted = [0.0; L];
     for i in 0..L {
-        shifted[i] = x[i] * INV_LN2 + ROUNDING;
+        shifted[i] = mul_add(x[i], INV_LN2, ROUNDING);
     }
     let mut r = [0.0; L];
     for i in 0..L {
         let kf = shifted[i] - ROUNDING;
-        r[i] = (x[i] - kf * LN2_HI) - kf * LN2_LO;
+        r[i] = mul_add(-kf, LN2_LO, mul_add(-kf, LN2_HI, x[i]));
     }
     // Estrin's scheme: four dependent multiply-adds instead of Horner's eleven (the chain's
     // latency, not its operation count, bounds a scalar ligament's or one lane group's time).
@@ -58,12 +60,13 @@ fn reduce<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
         let r1 = r[i];
         let r2 = r1 * r1;
         let r4 = r2 * r2;
-        let p0 = (c(0) + c(1) * r1) + (c(2) + c(3) * r1) * r2;
-        let p4 = (c(4) + c(5) * r1) + (c(6) + c(7) * r1) * r2;
-        let p8 = (c(8) + c(9) * r1) + (c(10) + c(11) * r1) * r2;
-        let q = p0 + (p4 + p8 * r4) * r4;
+        let pair = |n: usize| mul_add(c(n + 1), r1, c(n));
+        let p0 = mul_add(pair(2), r2, pair(0));
+        let p4 = mul_add(pair(6), r2, pair(4));
+        let p8 = mul_add(pair(10), r2, pair(8));
+        let q = mul_add(mul_add(p8, r4, p4), r4, p0);
         h[i] = half_power_of_two(shifted[i]);
-        em1_r[i] = r1 + r2 * q;
+        em1_r[i] = mul_add(r2, q, r1);
     }
     (h, em1_r)
 }
@@ -78,7 +81,7 @@ pub fn expm1_lanes<const L: usize>(x: [f64; L]) -> [f64; L] {
     let (h, em1_r) = reduce(x);
     let mut out = [0.0; L];
     for i in 0..L {
-        let y = 2.0 * (h[i] * em1_r[i] + (h[i] - 0.5));
+        let y = 2.0 * mul_add(h[i], em1_r[i], h[i] - 0.5);
         let y = if x[i] < -40.0 { -1.0 } else { y };
         out[i] = if x[i] > 709.78 { f64::INFINITY } else { y };
     }

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::exp::expm1;
+use crate::cpu::mul_add;
 use crate::error::{AnkleError, Result};
 
 /// Strain at which the quasi-linear model is linearised to get the Maxwell spring k1.
@@ -174,7 +175,7 @@ impl PreparedLigament {
         } else {
             self.elastic_a * expm1(self.elastic_b * eps)
         };
-        elastic + self.maxwell_stiffness * branch_stretch
+        mul_add(self.maxwell_stiffness, branch_stretch, elastic)
     }
 
     /// [`LigamentParams::force`].
@@ -194,7 +195,7 @@ impl PreparedLigament {
     /// [`LigamentParams::branch_rate`].
     #[inline]
     pub fn branch_rate(&self, lengthening_speed: f64, branch_stretch: f64) -> f64 {
-        lengthening_speed - branch_stretch * self.inv_relaxation_tau1
+        mul_add(-branch_stretch, self.inv_relaxation_tau1, lengthening_speed)
     }
 
     pub fn max_force(&self) -> f64 {

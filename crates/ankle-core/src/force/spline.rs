@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::cpu::mul_add;
 use crate::error::{AnkleError, Result};
 
 /// Natural cubic spline through `(x[i], y[i])`.
@@ -141,15 +142,15 @@ impl NaturalCubicSpline {
         let n = self.x.len();
         let (x0, xn) = (self.x[0], self.x[n - 1]);
         if x <= x0 {
-            return self.y[0] + self.end_slope_left() * (x - x0);
+            return mul_add(self.end_slope_left(), x - x0, self.y[0]);
         }
         if x >= xn {
-            return self.y[n - 1] + self.end_slope_right() * (x - xn);
+            return mul_add(self.end_slope_right(), x - xn, self.y[n - 1]);
         }
         let i = self.x.partition_point(|&k| k <= x) - 1;
         let [xi, c0, c1, c2, c3] = self.cubic[i];
         let t = x - xi;
-        c0 + t * (c1 + t * (c2 + t * c3))
+        mul_add(t, mul_add(t, mul_add(t, c3, c2), c1), c0)
     }
 
     /// Value and first derivative at `x`.
@@ -213,9 +214,9 @@ impl NaturalCubicSpline {
             let k = (count.clamp(1, last) - 1) as usize;
             let [xk, c0, c1, c2, c3] = self.cubic[k];
             let t = v - xk;
-            let inner = c0 + t * (c1 + t * (c2 + t * c3));
-            let below = y0 + left * (v - x0);
-            let above = yn + right * (v - xn);
+            let inner = mul_add(t, mul_add(t, mul_add(t, c3, c2), c1), c0);
+            let below = mul_add(left, v - x0, y0);
+            let above = mul_add(right, v - xn, yn);
             let v_in = if v >= xn { above } else { inner };
             out[i] = if v <= x0 { below } else { v_in };
         }

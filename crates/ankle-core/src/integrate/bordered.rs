@@ -325,7 +325,7 @@ impl<T: LuScalar> BorderedLu<T> {
                 let l = s[i][k] * inv;
                 s[i][k] = l;
                 for j in k + 1..NB {
-                    s[i][j] = s[i][j] - l * s[k][j];
+                    s[i][j] = s[i][j].sub_mul(l, s[k][j]);
                 }
             }
         }
@@ -380,8 +380,8 @@ impl<T: LuScalar> BorderedLu<T> {
             let (first, second) = (&mut head[runs.first..runs.first + np], &mut tail[..np]);
             for ((xi, xj), m) in first.iter_mut().zip(second.iter_mut()).zip(&self.pair_inv) {
                 let (x, y) = (*xi, *xj);
-                *xi = m[0] * x + m[1] * y;
-                *xj = m[2] * x + m[3] * y;
+                *xi = T::dot2(m[0], x, m[1], y);
+                *xj = T::dot2(m[2], x, m[3], y);
             }
         } else {
             for (&i, &inv) in self.singles.iter().zip(&self.single_inv) {
@@ -389,8 +389,8 @@ impl<T: LuScalar> BorderedLu<T> {
             }
             for (&[i, j], m) in self.pairs.iter().zip(&self.pair_inv) {
                 let (x, y) = (b[i], b[j]);
-                b[i] = m[0] * x + m[1] * y;
-                b[j] = m[2] * x + m[3] * y;
+                b[i] = T::dot2(m[0], x, m[1], y);
+                b[j] = T::dot2(m[2], x, m[3], y);
             }
         }
         // Border: S x_B = b_B − B[B, blocks] y.
@@ -399,7 +399,7 @@ impl<T: LuScalar> BorderedLu<T> {
         for (i, col) in &self.coupling {
             let y = b[*i];
             for p in 0..NB {
-                r[p] = r[p] - y.scale(col[p]);
+                r[p] = r[p].sub_scaled(y, col[p]);
             }
         }
         for k in 0..NB {
@@ -407,13 +407,13 @@ impl<T: LuScalar> BorderedLu<T> {
         }
         for i in 1..NB {
             for j in 0..i {
-                r[i] = r[i] - self.schur[i][j] * r[j];
+                r[i] = r[i].sub_mul(self.schur[i][j], r[j]);
             }
         }
         for i in (0..NB).rev() {
             let mut v = r[i];
             for j in i + 1..NB {
-                v = v - self.schur[i][j] * r[j];
+                v = v.sub_mul(self.schur[i][j], r[j]);
             }
             r[i] = v * self.schur_diag_inv[i];
         }
@@ -425,14 +425,14 @@ impl<T: LuScalar> BorderedLu<T> {
             let rows = &mut b[start..start + self.w_rows.len()];
             for (col, &rq) in self.w_columns.iter().zip(&r) {
                 for (v, &w) in rows.iter_mut().zip(col) {
-                    *v = *v - w * rq;
+                    *v = v.sub_mul(w, rq);
                 }
             }
         } else {
             for (i, w) in &self.w_rows {
                 let mut v = b[*i];
                 for q in 0..NB {
-                    v = v - w[q] * r[q];
+                    v = v.sub_mul(w[q], r[q]);
                 }
                 b[*i] = v;
             }
@@ -462,7 +462,7 @@ fn eliminate<T: LuScalar, const NB: usize>(
         coupling.push((i, c));
         for p in 0..NB {
             for q in 0..NB {
-                s[p][q] = s[p][q] - w[q].scale(col[p]);
+                s[p][q] = s[p][q].sub_scaled(w[q], col[p]);
             }
         }
     }

@@ -6,6 +6,8 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 
 use nalgebra::{Complex, DMatrix};
 
+use crate::cpu::mul_add;
+
 /// The scalars [`Lu`] works with: `f64` and `Complex<f64>`.
 pub trait LuScalar:
     Copy
@@ -22,6 +24,12 @@ pub trait LuScalar:
     fn is_zero(self) -> bool;
     /// Times a real number (two multiplications for a complex, not a full product).
     fn scale(self, r: f64) -> Self;
+    /// self − a·r, each component by one [`mul_add`] (fused where the CPU has FMA).
+    fn sub_scaled(self, a: Self, r: f64) -> Self;
+    /// self − a·b, by [`mul_add`]s.
+    fn sub_mul(self, a: Self, b: Self) -> Self;
+    /// a·b + c·d, by [`mul_add`]s.
+    fn dot2(a: Self, b: Self, c: Self, d: Self) -> Self;
 }
 
 impl LuScalar for f64 {
@@ -34,6 +42,18 @@ impl LuScalar for f64 {
     fn scale(self, r: f64) -> Self {
         self * r
     }
+    #[inline(always)]
+    fn sub_scaled(self, a: Self, r: f64) -> Self {
+        mul_add(-a, r, self)
+    }
+    #[inline(always)]
+    fn sub_mul(self, a: Self, b: Self) -> Self {
+        mul_add(-a, b, self)
+    }
+    #[inline(always)]
+    fn dot2(a: Self, b: Self, c: Self, d: Self) -> Self {
+        mul_add(c, d, a * b)
+    }
 }
 
 impl LuScalar for Complex<f64> {
@@ -45,6 +65,26 @@ impl LuScalar for Complex<f64> {
     }
     fn scale(self, r: f64) -> Self {
         Complex::new(self.re * r, self.im * r)
+    }
+    #[inline(always)]
+    fn sub_scaled(self, a: Self, r: f64) -> Self {
+        Complex::new(mul_add(-a.re, r, self.re), mul_add(-a.im, r, self.im))
+    }
+    #[inline(always)]
+    fn sub_mul(self, a: Self, b: Self) -> Self {
+        Complex::new(
+            mul_add(a.im, b.im, mul_add(-a.re, b.re, self.re)),
+            mul_add(-a.im, b.re, mul_add(-a.re, b.im, self.im)),
+        )
+    }
+    #[inline(always)]
+    fn dot2(a: Self, b: Self, c: Self, d: Self) -> Self {
+        let re = mul_add(-a.im, b.im, a.re * b.re);
+        let im = mul_add(a.im, b.re, a.re * b.im);
+        Complex::new(
+            mul_add(-c.im, d.im, mul_add(c.re, d.re, re)),
+            mul_add(c.im, d.re, mul_add(c.re, d.im, im)),
+        )
     }
 }
 

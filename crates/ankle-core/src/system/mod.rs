@@ -12,6 +12,7 @@ pub use layout::StateLayout;
 
 use nalgebra::{Matrix2, Vector2, Vector3};
 
+use crate::cpu::mul_add;
 use crate::dynamics::{ankle_dynamics, ChainDynamics};
 use crate::force::muscle::{activation_rate_with, MuscleParams, MuscleState};
 use crate::force::{
@@ -347,8 +348,8 @@ impl<'a> AnkleSystem<'a> {
             let f = lig.force(pk.length, x1);
             *rate = lig.branch_rate(pk.lengthening_speed(qdot), x1);
             *force = f;
-            tau[0] -= f * pk.dl_dq[0];
-            tau[1] -= f * pk.dl_dq[1];
+            tau[0] = mul_add(-f, pk.dl_dq[0], tau[0]);
+            tau[1] = mul_add(-f, pk.dl_dq[1], tau[1]);
             if complete {
                 mom += pk.moment_per_newton * f;
             }
@@ -368,8 +369,8 @@ impl<'a> AnkleSystem<'a> {
         );
         for (st, pk) in e.muscles.iter().zip(mus_paths) {
             let f = st.tendon_force;
-            tau[0] -= f * pk.dl_dq[0];
-            tau[1] -= f * pk.dl_dq[1];
+            tau[0] = mul_add(-f, pk.dl_dq[0], tau[0]);
+            tau[1] = mul_add(-f, pk.dl_dq[1], tau[1]);
             if complete {
                 mom += pk.moment_per_newton * f;
             }
@@ -466,8 +467,8 @@ fn add_tensions(
     mom: &mut Vector3<f64>,
 ) {
     for (f, pk) in forces.zip(paths) {
-        tau[0] -= f * pk.dl_dq[0];
-        tau[1] -= f * pk.dl_dq[1];
+        tau[0] = mul_add(-f, pk.dl_dq[0], tau[0]);
+        tau[1] = mul_add(-f, pk.dl_dq[1], tau[1]);
         *mom += pk.moment_per_newton * f;
     }
 }

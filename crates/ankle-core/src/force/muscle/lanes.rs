@@ -4,6 +4,7 @@
 use super::super::curves::MuscleCurves;
 use super::super::exp::expm1_lanes;
 use super::{MuscleConstants, MuscleState};
+use crate::cpu::mul_add;
 
 /// `[f(0), …, f(L − 1)]`: one step of a lane kernel.
 #[inline(always)]
@@ -285,7 +286,8 @@ impl VelocityInverse {
             // c w² + (a_f (k + c) + target) w − a_f h(0) = 0; lengthening (ṽ = w),
             // k (1+αṽ) + (c ṽ − target)(1+βṽ) = 0, i.e. cβ w² + (k α + c − target β) w + h(0) = 0.
             // Every value is computed before it is picked, so the lanes stay vector code.
-            let (lin_short, lin_long) = (af * (k + c) + target, k * alpha + c - target * beta);
+            let lin_short = mul_add(af, k + c, target);
+            let lin_long = mul_add(k, alpha, mul_add(-target, beta, c));
             let (const_short, const_long) = (af * h_at_zero, -h_at_zero);
             let quad = if h_at_zero > 0.0 { c } else { c * beta };
             let lin = if h_at_zero > 0.0 { lin_short } else { lin_long };
@@ -294,14 +296,15 @@ impl VelocityInverse {
             } else {
                 const_long
             };
-            let root = (lin * lin + 4.0 * quad * constant).sqrt();
+            let root = mul_add(lin, lin, 4.0 * quad * constant).sqrt();
             // The form of the root that does not cancel.
             let (num_stable, den_stable) = (2.0 * constant, lin + root);
             let (num_other, den_other) = (root - lin, 2.0 * quad);
             let num = if lin >= 0.0 { num_stable } else { num_other };
             let den = if lin >= 0.0 { den_stable } else { den_other };
             // Root at ṽ ≤ −1 on the linear guard of f_v (when h(−1) ≥ 0).
-            let (num_guard, den_guard) = (target - k * guard_slope, k * guard_slope + c);
+            let (num_guard, den_guard) =
+                (mul_add(-k, guard_slope, target), mul_add(k, guard_slope, c));
             let guard_test = if h_at_zero > 0.0 { -c - target } else { -1.0 };
             let num = if guard_test >= 0.0 { num_guard } else { num };
             let den = if guard_test >= 0.0 { den_guard } else { den };

@@ -5,6 +5,7 @@ use nalgebra::Complex;
 
 use super::super::{OdeSystem, Stats};
 use super::*;
+use crate::cpu::mul_add;
 
 impl Radau5 {
     crate::simd::dispatch! {
@@ -143,9 +144,15 @@ impl Radau5 {
             for i in 0..n {
                 let (a1, a2, a3) = (z1[i], z2[i], z3[i]);
                 let (s2, s3) = (-f2[i], -f3[i]);
-                z1[i] = TI11 * a1 + TI12 * a2 + TI13 * a3 - f1[i] * fac1;
-                let re = TI21 * a1 + TI22 * a2 + TI23 * a3 + s2 * alphn - s3 * betan;
-                let im = TI31 * a1 + TI32 * a2 + TI33 * a3 + s3 * alphn + s2 * betan;
+                z1[i] = mul_add(
+                    -f1[i],
+                    fac1,
+                    mul_add(TI13, a3, mul_add(TI12, a2, TI11 * a1)),
+                );
+                let re = mul_add(TI23, a3, mul_add(TI22, a2, TI21 * a1));
+                let re = mul_add(-s3, betan, mul_add(s2, alphn, re));
+                let im = mul_add(TI33, a3, mul_add(TI32, a2, TI31 * a1));
+                let im = mul_add(s2, betan, mul_add(s3, alphn, im));
                 cz[i] = Complex::new(re, im);
             }
         }
@@ -158,7 +165,8 @@ impl Radau5 {
             for i in 0..n {
                 (z2[i], z3[i]) = (cz[i].re, cz[i].im);
                 let s = inv_scal[i];
-                dyno += (z1[i] * s).powi(2) + (z2[i] * s).powi(2) + (z3[i] * s).powi(2);
+                let (u1, u2, u3) = (z1[i] * s, z2[i] * s, z3[i] * s);
+                dyno = mul_add(u3, u3, mul_add(u2, u2, mul_add(u1, u1, dyno)));
             }
         }
         dyno
@@ -177,8 +185,8 @@ impl Radau5 {
         for i in 0..n {
             let (g1, g2, g3) = (f1[i] + z1[i], f2[i] + z2[i], f3[i] + z3[i]);
             (f1[i], f2[i], f3[i]) = (g1, g2, g3);
-            z1[i] = T11 * g1 + T12 * g2 + T13 * g3;
-            z2[i] = T21 * g1 + T22 * g2 + T23 * g3;
+            z1[i] = mul_add(T13, g3, mul_add(T12, g2, T11 * g1));
+            z2[i] = mul_add(T23, g3, mul_add(T22, g2, T21 * g1));
             z3[i] = T31 * g1 + g2;
         }
     }
