@@ -166,7 +166,8 @@ impl Radau5 {
                 (z2[i], z3[i]) = (cz[i].re, cz[i].im);
                 let s = inv_scal[i];
                 let (u1, u2, u3) = (z1[i] * s, z2[i] * s, z3[i] * s);
-                dyno = mul_add(u3, u3, mul_add(u2, u2, mul_add(u1, u1, dyno)));
+                // One addition per entry on the running sum's chain, as before the fused forms.
+                dyno += mul_add(u3, u3, mul_add(u2, u2, u1 * u1));
             }
         }
         dyno
