@@ -94,6 +94,39 @@ pub fn expm1(x: f64) -> f64 {
     expm1_lanes([x])[0]
 }
 
+/// [`exp`] in every lane, bit for bit: the reduction and select in vector code, then the rare
+/// lanes below −707 (or NaN) from `f64::exp` one by one.
+#[inline(always)]
+pub fn exp_lanes<const L: usize>(x: [f64; L]) -> [f64; L] {
+    let (h, em1_r) = reduce(x);
+    let mut out = [0.0; L];
+    for i in 0..L {
+        let y = 2.0 * (h[i] * (1.0 + em1_r[i]));
+        out[i] = if x[i] > 709.78 { f64::INFINITY } else { y };
+    }
+    // Tested for all lanes at once and fixed up out of line: inside the loop the compiler
+    // speculated `f64::exp` for every lane (a libm call each).
+    let mut rare = false;
+    for &v in &x {
+        rare |= v < -707.0 || v.is_nan();
+    }
+    if rare {
+        exp_of_rare_lanes(&x, &mut out);
+    }
+    out
+}
+
+/// [`exp_lanes`]'s lanes below −707 or NaN, by `f64::exp`.
+#[cold]
+#[inline(never)]
+fn exp_of_rare_lanes<const L: usize>(x: &[f64; L], out: &mut [f64; L]) {
+    for i in 0..L {
+        if x[i] < -707.0 || x[i].is_nan() {
+            out[i] = x[i].exp();
+        }
+    }
+}
+
 /// e^x = 2^k (1 + (e^r − 1)), with 2^k as 2·2^(k−1) (the reduction of [`expm1_lanes`]). +∞
 /// above ln(f64::MAX); below −707 (results near the subnormal range) it defers to `f64::exp`.
 #[inline]
@@ -193,6 +226,32 @@ mod tests {
         assert_eq!(exp(-1e6), 0.0);
         assert_eq!(exp(-720.0), (-720.0f64).exp());
         assert!(ulps(exp(709.7), 709.7f64.exp()) <= 1);
+    }
+
+    #[test]
+    fn exp_lanes_are_exp_bit_for_bit() {
+        let special = [
+            f64::NAN,
+            -1e6,
+            -720.0,
+            -707.0,
+            -706.9,
+            0.0,
+            -0.0,
+            709.7,
+            709.79,
+            710.0,
+        ];
+        let mut xs: Vec<f64> = special.to_vec();
+        xs.extend((0..4000).map(|k| -750.0 + 1500.0 * k as f64 / 3999.0));
+        xs.extend((0..4000).map(|k| -3.0 + 6.0 * k as f64 / 3999.0));
+        for chunk in xs.chunks(4) {
+            let mut x = [0.0; 4];
+            x[..chunk.len()].copy_from_slice(chunk);
+            for (i, y) in exp_lanes(x).into_iter().enumerate() {
+                assert_eq!(y.to_bits(), exp(x[i]).to_bits(), "{}", x[i]);
+            }
+        }
     }
 
     #[test]

@@ -15,7 +15,7 @@ pub use muscle::{
     MuscleParams, MuscleRates, MuscleState, PaperLanes,
 };
 pub use spline::NaturalCubicSpline;
-pub use thelen::{ThelenConstants, ThelenParams};
+pub use thelen::{ThelenConstants, ThelenLanes, ThelenParams};
 
 use crate::error::Result;
 use crate::simd::Simd;
@@ -89,13 +89,14 @@ impl PreparedMuscle {
 const GROUP: usize = 4;
 
 /// A model's muscles arranged for evaluating all of them: the paper-law muscles in groups of
-/// four for the lane kernel ([`PaperLanes`]), the others one at a time.
+/// four for the lane kernel ([`PaperLanes`]), the Thelen2003 ones in groups of four ([`ThelenLanes`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MuscleGroups {
     /// Lanes, the muscle of each lane, and how many lanes are used (the others repeat the
     /// group's last muscle and are not written back).
     paper: Vec<(PaperLanes<GROUP>, [usize; GROUP], usize)>,
-    single: Vec<usize>,
+    /// The Thelen2003 muscles likewise.
+    thelen: Vec<(ThelenLanes<GROUP>, [usize; GROUP], usize)>,
 }
 
 impl MuscleGroups {
@@ -116,13 +117,23 @@ impl MuscleGroups {
                 (lanes, std::array::from_fn(|i| pick(i).0), chunk.len())
             })
             .collect();
-        let single = prepared
+        let thelen_muscles: Vec<(usize, &ThelenConstants)> = prepared
             .iter()
             .enumerate()
-            .filter(|(_, p)| !matches!(p, PreparedMuscle::Paper(_)))
-            .map(|(m, _)| m)
+            .filter_map(|(m, p)| match p {
+                PreparedMuscle::Thelen2003(k) => Some((m, k)),
+                PreparedMuscle::Paper(_) => None,
+            })
             .collect();
-        Self { paper, single }
+        let thelen = thelen_muscles
+            .chunks(GROUP)
+            .map(|chunk| {
+                let pick = |i: usize| chunk[i.min(chunk.len() - 1)];
+                let lanes = ThelenLanes::new(std::array::from_fn(|i| pick(i).1));
+                (lanes, std::array::from_fn(|i| pick(i).0), chunk.len())
+            })
+            .collect();
+        Self { paper, thelen }
     }
 
     /// Every muscle's state (by muscle index) into `out`: bit for bit what
@@ -134,7 +145,6 @@ impl MuscleGroups {
     #[inline]
     pub fn evaluate(
         &self,
-        prepared: &[PreparedMuscle],
         c: &MuscleCurves,
         mtu_length: &[f64],
         fiber_length: &[f64],
@@ -144,7 +154,6 @@ impl MuscleGroups {
     ) {
         self.evaluate_on(
             Simd::detect(),
-            prepared,
             c,
             mtu_length,
             fiber_length,
@@ -160,8 +169,7 @@ impl MuscleGroups {
         pub fn evaluate_on(
             &self: MuscleGroups,
             simd,
-            prepared: &[PreparedMuscle],
-            c: &MuscleCurves,
+                c: &MuscleCurves,
             mtu_length: &[f64],
             fiber_length: &[f64],
             activation: &[f64],
@@ -174,7 +182,6 @@ impl MuscleGroups {
     #[inline(always)]
     fn evaluate_portable(
         &self,
-        prepared: &[PreparedMuscle],
         c: &MuscleCurves,
         mtu_length: &[f64],
         fiber_length: &[f64],
@@ -219,8 +226,27 @@ impl MuscleGroups {
                 }
             }
         }
-        for &m in &self.single {
-            out[m] = prepared[m].evaluate(c, mtu_length[m], fiber_length[m], activation[m]);
+        self.evaluate_thelen(mtu_length, fiber_length, activation, out);
+    }
+
+    /// The Thelen2003 groups, complete (their kernel has no cheaper form).
+    #[inline(always)]
+    fn evaluate_thelen(
+        &self,
+        mtu_length: &[f64],
+        fiber_length: &[f64],
+        activation: &[f64],
+        out: &mut [MuscleState],
+    ) {
+        for (lanes, index, used) in &self.thelen {
+            let states = lanes.evaluate(
+                index.map(|m| mtu_length[m]),
+                index.map(|m| fiber_length[m]),
+                index.map(|m| activation[m]),
+            );
+            for (&m, st) in index.iter().zip(states).take(*used) {
+                out[m] = st;
+            }
         }
     }
 
@@ -231,9 +257,7 @@ impl MuscleGroups {
         pub fn evaluate_tendons_on(
             &self: MuscleGroups,
             simd,
-            prepared: &[PreparedMuscle],
-            c: &MuscleCurves,
-            mtu_length: &[f64],
+                mtu_length: &[f64],
             fiber_length: &[f64],
             activation: &[f64],
             out: &mut [MuscleState],
@@ -244,8 +268,6 @@ impl MuscleGroups {
     #[inline(always)]
     fn evaluate_tendons_portable(
         &self,
-        prepared: &[PreparedMuscle],
-        c: &MuscleCurves,
         mtu_length: &[f64],
         fiber_length: &[f64],
         activation: &[f64],
@@ -258,9 +280,7 @@ impl MuscleGroups {
                 (out[m].fiber_length, out[m].tendon_force) = (l_ce[i], f_t[i]);
             }
         }
-        for &m in &self.single {
-            out[m] = prepared[m].evaluate(c, mtu_length[m], fiber_length[m], activation[m]);
-        }
+        self.evaluate_thelen(mtu_length, fiber_length, activation, out);
     }
 }
 

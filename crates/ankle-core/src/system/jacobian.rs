@@ -67,7 +67,6 @@ impl AnkleSystem<'_> {
             *p = l + step(l);
         }
         self.muscle_groups.evaluate(
-            &self.prepared,
             &model.curves,
             &self.mtu_lengths,
             &self.scratch_muscle,
@@ -92,7 +91,6 @@ impl AnkleSystem<'_> {
             *p = a + step(a);
         }
         self.muscle_groups.evaluate(
-            &self.prepared,
             &model.curves,
             &self.mtu_lengths,
             &y[f0..f0 + nm],

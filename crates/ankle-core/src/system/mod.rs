@@ -238,8 +238,6 @@ impl<'a> AnkleSystem<'a> {
         let (fiber, act, nm) = (lay.fiber(0), lay.activation(0), lay.n_muscles);
         self.muscle_groups.evaluate_tendons_on(
             self.simd,
-            &self.prepared,
-            &model.curves,
             &self.mtu_lengths,
             &x[fiber..fiber + nm],
             &x[act..act + nm],
@@ -359,7 +357,6 @@ impl<'a> AnkleSystem<'a> {
         }
         let (fiber, act, nm) = (lay.fiber(0), lay.activation(0), lay.n_muscles);
         self.muscle_groups.evaluate(
-            &self.prepared,
             &model.curves,
             &self.mtu_lengths,
             &x[fiber..fiber + nm],

@@ -377,7 +377,7 @@ proptest! {
         let groups = MuscleGroups::new(&prepared);
         let mut out = vec![MuscleState::default(); 11];
         for simd in Simd::supported() {
-            groups.evaluate_on(simd, &prepared, &c, &mtu[..11], &fiber[..11], &act[..11], &mut out, true);
+            groups.evaluate_on(simd, &c, &mtu[..11], &fiber[..11], &act[..11], &mut out, true);
             for m in 0..11 {
                 let want = prepared[m].evaluate(&c, mtu[m], fiber[m], act[m]);
                 prop_assert!(format!("{:?}", out[m]) == format!("{want:?}"), "{simd:?} muscle {m}: {:?} vs {want:?}", out[m]);
@@ -385,7 +385,7 @@ proptest! {
             // The rates-only evaluation: the same bits in its four fields, the rest untouched.
             let marker = MuscleState { cos_pennation: 7.0, force_velocity: -3.0, ..MuscleState::default() };
             let mut rates = vec![marker; 11];
-            groups.evaluate_on(simd, &prepared, &c, &mtu[..11], &fiber[..11], &act[..11], &mut rates, false);
+            groups.evaluate_on(simd, &c, &mtu[..11], &fiber[..11], &act[..11], &mut rates, false);
             for m in 0..11 {
                 let (got, want) = (&rates[m], &out[m]);
                 let expect = MuscleState {
@@ -399,7 +399,7 @@ proptest! {
             }
             // The output-row evaluation: fibre length and tendon force only, likewise.
             let mut tendons = vec![marker; 11];
-            groups.evaluate_tendons_on(simd, &prepared, &c, &mtu[..11], &fiber[..11], &act[..11], &mut tendons);
+            groups.evaluate_tendons_on(simd, &mtu[..11], &fiber[..11], &act[..11], &mut tendons);
             for m in 0..11 {
                 let (got, want) = (&tendons[m], &out[m]);
                 let expect = MuscleState {
@@ -414,6 +414,40 @@ proptest! {
         let lanes = c.force_length.eval_lanes(x);
         for i in 0..4 {
             prop_assert_eq!(lanes[i].to_bits(), c.force_length.eval(x[i]).to_bits());
+        }
+    }
+}
+
+proptest! {
+    /// A model mixing the curve sets (gait2392-style: Thelen2003 muscles, some paper-law ones
+    /// among them, in no particular order): the Thelen2003 lane groups give bit for bit each
+    /// muscle's own evaluation, in every SIMD build, complete and in the output-row form.
+    #[test]
+    fn thelen_groups_match_single_evaluations(
+        mtu in prop::array::uniform12(0.15f64..0.6),
+        fiber in prop::array::uniform12(-0.01f64..0.2),
+        act in prop::array::uniform12(-0.1f64..1.1),
+        af in 0.15f64..0.4,
+    ) {
+        let c = MuscleCurves::default();
+        let params = [tibialis_anterior(), soleus()];
+        let thelen = MuscleLaw::Thelen2003(ThelenParams { af, ..ThelenParams::default() });
+        let laws = |m: usize| if m % 5 == 2 { MuscleLaw::Paper } else { thelen };
+        let prepared: Vec<PreparedMuscle> = (0..11)
+            .map(|m| PreparedMuscle::new(&laws(m), &params[m % 2], &c))
+            .collect();
+        let groups = MuscleGroups::new(&prepared);
+        for simd in Simd::supported() {
+            let mut out = vec![MuscleState::default(); 11];
+            groups.evaluate_on(simd, &c, &mtu[..11], &fiber[..11], &act[..11], &mut out, true);
+            let mut rows = vec![MuscleState::default(); 11];
+            groups.evaluate_tendons_on(simd, &mtu[..11], &fiber[..11], &act[..11], &mut rows);
+            for m in 0..11 {
+                let want = prepared[m].evaluate(&c, mtu[m], fiber[m], act[m]);
+                prop_assert!(format!("{:?}", out[m]) == format!("{want:?}"), "{simd:?} muscle {m}: {:?} vs {want:?}", out[m]);
+                prop_assert_eq!(rows[m].tendon_force.to_bits(), want.tendon_force.to_bits());
+                prop_assert_eq!(rows[m].fiber_length.to_bits(), want.fiber_length.to_bits());
+            }
         }
     }
 }

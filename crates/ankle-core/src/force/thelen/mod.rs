@@ -27,6 +27,10 @@ use super::exp::exp;
 use super::muscle::{MtuConstants, MuscleParams, MuscleState};
 use crate::error::{AnkleError, Result};
 
+mod lanes;
+
+pub use lanes::ThelenLanes;
+
 /// Toe-region shape of the Thelen tendon curve.
 pub const K_TOE: f64 = 3.0;
 /// Normalised tendon force at the end of the toe region.
@@ -297,7 +301,7 @@ impl ThelenConstants {
         }
     }
 
-    #[inline]
+    #[cfg(test)]
     fn tendon_force(&self, strain: f64) -> f64 {
         if strain > self.toe_strain {
             self.linear_stiffness * (strain - self.toe_strain) + F_TOE
@@ -308,7 +312,7 @@ impl ThelenConstants {
         }
     }
 
-    #[inline]
+    #[cfg(test)]
     fn passive_force_length(&self, l_norm: f64) -> f64 {
         if l_norm > 1.0 {
             (exp(self.passive_rate * (l_norm - 1.0)) - 1.0) * self.passive_scale
@@ -335,9 +339,22 @@ pub fn evaluate(
     )
 }
 
-/// [`evaluate`] with the muscle's constants computed beforehand (the right-hand side's path).
+/// [`evaluate`] with the muscle's constants computed beforehand: the one-lane
+/// [`ThelenLanes`] kernel, so a group of lanes gives these bits.
 #[inline]
 pub fn evaluate_with(
+    k: &ThelenConstants,
+    mtu_length: f64,
+    fiber_length: f64,
+    activation: f64,
+) -> MuscleState {
+    let [state] = ThelenLanes::new([k]).evaluate([mtu_length], [fiber_length], [activation]);
+    state
+}
+
+/// The branching form the lane kernel follows (kept as its reference).
+#[cfg(test)]
+fn evaluate_branching(
     k: &ThelenConstants,
     mtu_length: f64,
     fiber_length: f64,
@@ -473,6 +490,87 @@ pub fn static_equilibrium_fiber_length(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// gait2392's tibialis anterior with its Thelen2003 settings, scaled by `s`.
+    fn muscle(s: f64, pennation: f64) -> MuscleParams {
+        MuscleParams {
+            max_isometric_force: 905.0 * s,
+            optimal_fiber_length: 0.098 * s,
+            tendon_slack_length: 0.223 * s,
+            pennation_at_optimal: pennation,
+            max_contraction_velocity: 10.0,
+            activation_time_constant: 0.01,
+            deactivation_time_constant: 0.04,
+            tendon_strain_at_max_force: 0.033,
+            passive_strain_at_max_force: 0.6,
+            passive_shape: 4.0,
+        }
+    }
+
+    fn bits(s: &MuscleState) -> [u64; 11] {
+        [
+            s.fiber_length,
+            s.cos_pennation,
+            s.tendon_length,
+            s.tendon_strain,
+            s.tendon_force,
+            s.active_force,
+            s.passive_force,
+            s.fiber_velocity,
+            s.normalized_velocity,
+            s.force_length,
+            s.force_velocity,
+        ]
+        .map(f64::to_bits)
+    }
+
+    proptest! {
+        /// Four different muscles side by side: every lane is the branching form bit for bit,
+        /// across held fibres, slack and toe-region tendons, the linear tendon, activations
+        /// below the minimum and above 1, and both extrapolated ends of the velocity curve.
+        #[test]
+        fn lanes_are_the_branching_form(
+            scale in prop::array::uniform4(0.6f64..1.5),
+            pennation in prop::array::uniform4(0.0f64..0.5),
+            af in prop::array::uniform4(0.1f64..0.5),
+            flen in prop::array::uniform4(1.1f64..1.8),
+            mtu in prop::array::uniform4(0.15f64..0.45),
+            fiber in prop::array::uniform4(0.0f64..0.25),
+            activation in prop::array::uniform4(-0.1f64..1.2),
+        ) {
+            let k: Vec<ThelenConstants> = (0..4)
+                .map(|i| {
+                    let tp = ThelenParams { af: af[i], flen: flen[i], ..ThelenParams::default() };
+                    ThelenConstants::new(&muscle(scale[i], pennation[i]), &tp)
+                })
+                .collect();
+            let lanes = ThelenLanes::new([&k[0], &k[1], &k[2], &k[3]]);
+            let states = lanes.evaluate(mtu, fiber, activation);
+            for i in 0..4 {
+                let want = evaluate_branching(&k[i], mtu[i], fiber[i], activation[i]);
+                prop_assert_eq!(bits(&states[i]), bits(&want), "lane {}", i);
+                let one = evaluate_with(&k[i], mtu[i], fiber[i], activation[i]);
+                prop_assert_eq!(bits(&one), bits(&want), "one lane {}", i);
+            }
+        }
+    }
+
+    #[test]
+    fn non_finite_states_give_the_branching_forms_values() {
+        let k = ThelenConstants::new(&muscle(1.0, 0.1), &ThelenParams::default());
+        for (mtu, fiber, a) in [
+            (f64::NAN, 0.1, 0.5),
+            (0.3, f64::NAN, 0.5),
+            (0.3, 0.1, f64::NAN),
+            (f64::INFINITY, 0.1, 0.5),
+            (0.3, 0.0, 0.0),
+        ] {
+            let got = evaluate_with(&k, mtu, fiber, a);
+            let want = evaluate_branching(&k, mtu, fiber, a);
+            assert_eq!(bits(&got), bits(&want), "{mtu} {fiber} {a}");
+        }
+    }
 
     #[test]
     fn toe_strain_matches_thelen_rounding() {
