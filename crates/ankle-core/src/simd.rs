@@ -114,6 +114,17 @@ impl Simd {
     }
 }
 
+/// `[f(0), …, f(L − 1)]`: one step of a lane kernel (a plain loop, which the compiler turns
+/// into vector instructions).
+#[inline(always)]
+pub(crate) fn lanes<const L: usize>(f: impl Fn(usize) -> f64) -> [f64; L] {
+    let mut v = [0.0; L];
+    for (i, x) in v.iter_mut().enumerate() {
+        *x = f(i);
+    }
+    v
+}
+
 /// The environment variable that names the build every kernel runs (`portable`, `avx2` or
 /// `avx512`, or the widest narrower one the CPU supports; results are bit for bit the same in
 /// each, only the speed changes).

@@ -5,16 +5,7 @@ use super::super::curves::MuscleCurves;
 use super::super::exp::expm1_lanes;
 use super::{MuscleConstants, MuscleState};
 use crate::cpu::mul_add;
-
-/// `[f(0), …, f(L − 1)]`: one step of a lane kernel.
-#[inline(always)]
-fn lanes<const L: usize>(f: impl Fn(usize) -> f64) -> [f64; L] {
-    let mut v = [0.0; L];
-    for (i, x) in v.iter_mut().enumerate() {
-        *x = f(i);
-    }
-    v
-}
+use crate::simd::lanes;
 
 /// `L` muscles under the paper's curve set, one per lane, evaluated together: every step is
 /// one loop over the lanes with both sides of each choice computed, so the compiler turns it

@@ -6,16 +6,7 @@
 use super::super::exp::exp_lanes;
 use super::{ThelenConstants, F_TOE};
 use crate::force::muscle::MuscleState;
-
-/// `[f(0), …, f(L − 1)]`: one step of a lane kernel.
-#[inline(always)]
-fn lanes<const L: usize>(f: impl Fn(usize) -> f64) -> [f64; L] {
-    let mut v = [0.0; L];
-    for (i, x) in v.iter_mut().enumerate() {
-        *x = f(i);
-    }
-    v
-}
+use crate::simd::lanes;
 
 /// `L` Thelen2003 muscles, one per lane, each with its own constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
