@@ -88,6 +88,32 @@ impl PreparedMuscle {
 /// Muscles per group of the lane kernel.
 const GROUP: usize = 4;
 
+/// The muscles whose constants `pick` takes, in groups of [`GROUP`]: each group's lanes, the
+/// muscle of each lane (a short group repeats its last one in the unused lanes) and how many
+/// lanes are used.
+fn lane_groups<'a, K: 'a, G>(
+    prepared: &'a [PreparedMuscle],
+    pick: impl Fn(&'a PreparedMuscle) -> Option<&'a K>,
+    lanes: impl Fn([&'a K; GROUP]) -> G,
+) -> Vec<(G, [usize; GROUP], usize)> {
+    let muscles: Vec<(usize, &K)> = prepared
+        .iter()
+        .enumerate()
+        .filter_map(|(m, p)| pick(p).map(|k| (m, k)))
+        .collect();
+    muscles
+        .chunks(GROUP)
+        .map(|chunk| {
+            let at = |i: usize| chunk[i.min(chunk.len() - 1)];
+            (
+                lanes(std::array::from_fn(|i| at(i).1)),
+                std::array::from_fn(|i| at(i).0),
+                chunk.len(),
+            )
+        })
+        .collect()
+}
+
 /// A model's muscles arranged for evaluating all of them: the paper-law muscles in groups of
 /// four for the lane kernel ([`PaperLanes`]), the Thelen2003 ones in groups of four ([`ThelenLanes`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -101,38 +127,22 @@ pub struct MuscleGroups {
 
 impl MuscleGroups {
     pub fn new(prepared: &[PreparedMuscle]) -> Self {
-        let paper_muscles: Vec<(usize, &MuscleConstants)> = prepared
-            .iter()
-            .enumerate()
-            .filter_map(|(m, p)| match p {
-                PreparedMuscle::Paper(k) => Some((m, k)),
+        let paper = lane_groups(
+            prepared,
+            |p| match p {
+                PreparedMuscle::Paper(k) => Some(k),
                 PreparedMuscle::Thelen2003(_) => None,
-            })
-            .collect();
-        let paper = paper_muscles
-            .chunks(GROUP)
-            .map(|chunk| {
-                let pick = |i: usize| chunk[i.min(chunk.len() - 1)];
-                let lanes = PaperLanes::new(std::array::from_fn(|i| pick(i).1));
-                (lanes, std::array::from_fn(|i| pick(i).0), chunk.len())
-            })
-            .collect();
-        let thelen_muscles: Vec<(usize, &ThelenConstants)> = prepared
-            .iter()
-            .enumerate()
-            .filter_map(|(m, p)| match p {
-                PreparedMuscle::Thelen2003(k) => Some((m, k)),
+            },
+            PaperLanes::new,
+        );
+        let thelen = lane_groups(
+            prepared,
+            |p| match p {
+                PreparedMuscle::Thelen2003(k) => Some(k),
                 PreparedMuscle::Paper(_) => None,
-            })
-            .collect();
-        let thelen = thelen_muscles
-            .chunks(GROUP)
-            .map(|chunk| {
-                let pick = |i: usize| chunk[i.min(chunk.len() - 1)];
-                let lanes = ThelenLanes::new(std::array::from_fn(|i| pick(i).1));
-                (lanes, std::array::from_fn(|i| pick(i).0), chunk.len())
-            })
-            .collect();
+            },
+            ThelenLanes::new,
+        );
         Self { paper, thelen }
     }
 

@@ -3,7 +3,7 @@
 
 use super::super::curves::MuscleCurves;
 use super::super::exp::expm1_lanes;
-use super::{MuscleConstants, MuscleState};
+use super::{MtuConstants, MuscleConstants, MuscleState};
 use crate::cpu::mul_add;
 use crate::simd::lanes;
 
@@ -13,13 +13,7 @@ use crate::simd::lanes;
 /// results are bit for bit those of [`evaluate_with`](super::evaluate_with).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PaperLanes<const L: usize> {
-    max_isometric_force: [f64; L],
-    thickness: [f64; L],
-    min_fiber_length: [f64; L],
-    inv_optimal_fiber_length: [f64; L],
-    tendon_slack_length: [f64; L],
-    inv_tendon_slack_length: [f64; L],
-    velocity_scale: [f64; L],
+    mtu: MtuLanes<L>,
     tendon_rate: [f64; L],
     tendon_scale: [f64; L],
     passive_rate: [f64; L],
@@ -31,13 +25,7 @@ impl<const L: usize> PaperLanes<L> {
     /// Lanes of `muscles` (all prepared with the same curves).
     pub fn new(muscles: [&MuscleConstants; L]) -> Self {
         Self {
-            max_isometric_force: muscles.map(|k| k.mtu.max_isometric_force),
-            thickness: muscles.map(|k| k.mtu.thickness),
-            min_fiber_length: muscles.map(|k| k.mtu.min_fiber_length),
-            inv_optimal_fiber_length: muscles.map(|k| k.mtu.inv_optimal_fiber_length),
-            tendon_slack_length: muscles.map(|k| k.mtu.tendon_slack_length),
-            inv_tendon_slack_length: muscles.map(|k| k.mtu.inv_tendon_slack_length),
-            velocity_scale: muscles.map(|k| k.mtu.velocity_scale),
+            mtu: MtuLanes::new(muscles.map(|k| &k.mtu)),
             tendon_rate: muscles.map(|k| k.tendon.rate),
             tendon_scale: muscles.map(|k| k.tendon.scale),
             passive_rate: muscles.map(|k| k.passive.rate),
@@ -59,7 +47,7 @@ impl<const L: usize> PaperLanes<L> {
         let f_v = self.velocity.force_velocity_lanes(k.v_norm);
         let mut out = [MuscleState::default(); L];
         for (i, o) in out.iter_mut().enumerate() {
-            let f_max = self.max_isometric_force[i];
+            let f_max = self.mtu.max_isometric_force[i];
             *o = MuscleState {
                 fiber_length: k.l_ce[i],
                 cos_pennation: k.r[i] * k.r[i] * k.inv[i],
@@ -90,7 +78,7 @@ impl<const L: usize> PaperLanes<L> {
     ) -> MuscleRates<L> {
         let k = self.kernel(c, mtu_length, fiber_length, activation);
         MuscleRates {
-            tendon_force: lanes::<L>(|i| self.max_isometric_force[i] * k.f_t[i]),
+            tendon_force: lanes::<L>(|i| self.mtu.max_isometric_force[i] * k.f_t[i]),
             fiber_velocity: k.fiber_velocity,
             tendon_strain: k.strain,
             normalized_velocity: k.v_norm,
@@ -107,21 +95,17 @@ impl<const L: usize> PaperLanes<L> {
     ) -> ([f64; L], [f64; L]) {
         let (l_ce, r) = self.fiber_geometry(fiber_length);
         let (_, f_t) = self.tendon(mtu_length, r);
-        (l_ce, lanes::<L>(|i| self.max_isometric_force[i] * f_t[i]))
+        (
+            l_ce,
+            lanes::<L>(|i| self.mtu.max_isometric_force[i] * f_t[i]),
+        )
     }
 
     /// The fibre length held at its minimum, and its projection r = l cos θ on the tendon.
     #[inline(always)]
     fn fiber_geometry(&self, fiber_length: [f64; L]) -> ([f64; L], [f64; L]) {
-        let (l_min, h) = (&self.min_fiber_length, &self.thickness);
-        // Comparison form keeps a NaN state NaN instead of silently holding it.
-        let l_ce = lanes::<L>(|i| {
-            if fiber_length[i] < l_min[i] {
-                l_min[i]
-            } else {
-                fiber_length[i]
-            }
-        });
+        let h = &self.mtu.thickness;
+        let l_ce = self.mtu.held_fiber_length(fiber_length);
         let r = lanes::<L>(|i| ((l_ce[i] - h[i]) * (l_ce[i] + h[i])).sqrt());
         (l_ce, r)
     }
@@ -129,9 +113,7 @@ impl<const L: usize> PaperLanes<L> {
     /// Tendon strain and normalised tendon force from the MTU length and r.
     #[inline(always)]
     fn tendon(&self, mtu_length: [f64; L], r: [f64; L]) -> ([f64; L], [f64; L]) {
-        let strain = lanes::<L>(|i| {
-            (mtu_length[i] - r[i] - self.tendon_slack_length[i]) * self.inv_tendon_slack_length[i]
-        });
+        let strain = self.mtu.tendon_strain(mtu_length, r);
         let t_em1 = expm1_lanes(lanes::<L>(|i| self.tendon_rate[i] * strain[i]));
         // Written so that NaN propagates instead of reading as a slack element.
         let f_t = lanes::<L>(|i| {
@@ -155,12 +137,12 @@ impl<const L: usize> PaperLanes<L> {
         fiber_length: [f64; L],
         activation: [f64; L],
     ) -> Kernel<L> {
-        let l_min = &self.min_fiber_length;
+        let l_min = &self.mtu.min_fiber_length;
         // r = l cos θ; one division gives cos θ = r/l and 1/cos θ = l/r (r ≥ 0.1 l: held).
         let (l_ce, r) = self.fiber_geometry(fiber_length);
         let inv = lanes::<L>(|i| (l_ce[i] * r[i]).recip());
         let (strain, f_t) = self.tendon(mtu_length, r);
-        let l_norm = lanes::<L>(|i| l_ce[i] * self.inv_optimal_fiber_length[i]);
+        let l_norm = lanes::<L>(|i| l_ce[i] * self.mtu.inv_optimal_fiber_length[i]);
         let p_em1 = expm1_lanes(lanes::<L>(|i| self.passive_rate[i] * (l_norm[i] - 1.0)));
         let f_pe = lanes::<L>(|i| {
             let v = p_em1[i] * self.passive_scale[i];
@@ -179,7 +161,7 @@ impl<const L: usize> PaperLanes<L> {
         let v_norm = self.velocity.solve_lanes(gain, target);
         let fiber_velocity = lanes::<L>(|i| {
             let held = fiber_length[i] <= l_min[i];
-            let v = v_norm[i] * self.velocity_scale[i];
+            let v = v_norm[i] * self.mtu.velocity_scale[i];
             if held && v < 0.0 {
                 0.0
             } else {
@@ -198,6 +180,56 @@ impl<const L: usize> PaperLanes<L> {
             v_norm,
             fiber_velocity,
         }
+    }
+}
+
+/// The geometry both curve sets share ([`MtuConstants`]), one muscle per lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct MtuLanes<const L: usize> {
+    pub max_isometric_force: [f64; L],
+    pub thickness: [f64; L],
+    pub min_fiber_length: [f64; L],
+    pub inv_optimal_fiber_length: [f64; L],
+    pub tendon_slack_length: [f64; L],
+    pub inv_tendon_slack_length: [f64; L],
+    pub velocity_scale: [f64; L],
+}
+
+impl<const L: usize> MtuLanes<L> {
+    #[inline]
+    pub fn new(m: [&MtuConstants; L]) -> Self {
+        Self {
+            max_isometric_force: m.map(|k| k.max_isometric_force),
+            thickness: m.map(|k| k.thickness),
+            min_fiber_length: m.map(|k| k.min_fiber_length),
+            inv_optimal_fiber_length: m.map(|k| k.inv_optimal_fiber_length),
+            tendon_slack_length: m.map(|k| k.tendon_slack_length),
+            inv_tendon_slack_length: m.map(|k| k.inv_tendon_slack_length),
+            velocity_scale: m.map(|k| k.velocity_scale),
+        }
+    }
+
+    /// The fibre length held at its minimum (the comparison form keeps a NaN state NaN
+    /// instead of silently holding it).
+    #[inline(always)]
+    pub fn held_fiber_length(&self, fiber_length: [f64; L]) -> [f64; L] {
+        let l_min = &self.min_fiber_length;
+        lanes::<L>(|i| {
+            if fiber_length[i] < l_min[i] {
+                l_min[i]
+            } else {
+                fiber_length[i]
+            }
+        })
+    }
+
+    /// Tendon strain from the MTU length and the fibre's projection on the tendon.
+    #[inline(always)]
+    pub fn tendon_strain(&self, mtu_length: [f64; L], along: [f64; L]) -> [f64; L] {
+        lanes::<L>(|i| {
+            (mtu_length[i] - along[i] - self.tendon_slack_length[i])
+                * self.inv_tendon_slack_length[i]
+        })
     }
 }
 

@@ -10,6 +10,7 @@ use crate::error::{AnkleError, Result};
 mod lanes;
 
 pub use super::equilibrium::{static_equilibrium_fiber_length, SLACK_MARGIN};
+pub(crate) use lanes::MtuLanes;
 use lanes::VelocityInverse;
 pub use lanes::{MuscleRates, PaperLanes};
 

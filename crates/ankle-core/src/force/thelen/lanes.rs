@@ -5,19 +5,13 @@
 
 use super::super::exp::exp_lanes;
 use super::{ThelenConstants, F_TOE};
-use crate::force::muscle::MuscleState;
+use crate::force::muscle::{MtuLanes, MuscleState};
 use crate::simd::lanes;
 
 /// `L` Thelen2003 muscles, one per lane, each with its own constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ThelenLanes<const L: usize> {
-    max_isometric_force: [f64; L],
-    thickness: [f64; L],
-    min_fiber_length: [f64; L],
-    inv_optimal_fiber_length: [f64; L],
-    tendon_slack_length: [f64; L],
-    inv_tendon_slack_length: [f64; L],
-    velocity_scale: [f64; L],
+    mtu: MtuLanes<L>,
     toe_strain: [f64; L],
     linear_stiffness: [f64; L],
     toe_scale: [f64; L],
@@ -36,13 +30,7 @@ impl<const L: usize> ThelenLanes<L> {
     #[inline]
     pub fn new(muscles: [&ThelenConstants; L]) -> Self {
         Self {
-            max_isometric_force: muscles.map(|k| k.mtu.max_isometric_force),
-            thickness: muscles.map(|k| k.mtu.thickness),
-            min_fiber_length: muscles.map(|k| k.mtu.min_fiber_length),
-            inv_optimal_fiber_length: muscles.map(|k| k.mtu.inv_optimal_fiber_length),
-            tendon_slack_length: muscles.map(|k| k.mtu.tendon_slack_length),
-            inv_tendon_slack_length: muscles.map(|k| k.mtu.inv_tendon_slack_length),
-            velocity_scale: muscles.map(|k| k.mtu.velocity_scale),
+            mtu: MtuLanes::new(muscles.map(|k| &k.mtu)),
             toe_strain: muscles.map(|k| k.toe_strain),
             linear_stiffness: muscles.map(|k| k.linear_stiffness),
             toe_scale: muscles.map(|k| k.toe_scale),
@@ -65,15 +53,8 @@ impl<const L: usize> ThelenLanes<L> {
         fiber_length: [f64; L],
         activation: [f64; L],
     ) -> [MuscleState; L] {
-        let (l_min, h) = (&self.min_fiber_length, &self.thickness);
-        // Comparison form keeps a NaN state NaN instead of silently holding it.
-        let l_ce = lanes::<L>(|i| {
-            if fiber_length[i] < l_min[i] {
-                l_min[i]
-            } else {
-                fiber_length[i]
-            }
-        });
+        let (l_min, h) = (&self.mtu.min_fiber_length, &self.mtu.thickness);
+        let l_ce = self.mtu.held_fiber_length(fiber_length);
         let cos = lanes::<L>(|i| {
             let l = l_ce[i];
             let c = ((l - h[i]).max(0.0) * (l + h[i])).sqrt() / l;
@@ -84,10 +65,7 @@ impl<const L: usize> ThelenLanes<L> {
             }
         });
         let along = lanes::<L>(|i| l_ce[i] * cos[i]);
-        let strain = lanes::<L>(|i| {
-            (mtu_length[i] - along[i] - self.tendon_slack_length[i])
-                * self.inv_tendon_slack_length[i]
-        });
+        let strain = self.mtu.tendon_strain(mtu_length, along);
         let toe_exp = exp_lanes(lanes::<L>(|i| self.toe_rate[i] * strain[i]));
         // Linear above the toe, exponential in it, zero when slack (a NaN strain reads slack,
         // as in the scalar form's comparisons).
@@ -101,7 +79,7 @@ impl<const L: usize> ThelenLanes<L> {
                 below
             }
         });
-        let l_norm = lanes::<L>(|i| l_ce[i] * self.inv_optimal_fiber_length[i]);
+        let l_norm = lanes::<L>(|i| l_ce[i] * self.mtu.inv_optimal_fiber_length[i]);
         let fal = exp_lanes(lanes::<L>(|i| {
             let x = l_norm[i] - 1.0;
             -(x * x) / self.kshape_active[i]
@@ -129,7 +107,7 @@ impl<const L: usize> ThelenLanes<L> {
             } else {
                 (v_norm[i], fv[i])
             };
-            let f_max = self.max_isometric_force[i];
+            let f_max = self.mtu.max_isometric_force[i];
             *o = MuscleState {
                 fiber_length: l_ce[i],
                 cos_pennation: cos[i],
@@ -142,7 +120,7 @@ impl<const L: usize> ThelenLanes<L> {
                     f_max * a[i] * fal[i] * f_v
                 },
                 passive_force: f_max * fpe[i],
-                fiber_velocity: v * self.velocity_scale[i],
+                fiber_velocity: v * self.mtu.velocity_scale[i],
                 normalized_velocity: v,
                 force_length: fal[i],
                 force_velocity: f_v,
