@@ -4,14 +4,27 @@ use std::fmt::Write as _;
 
 use super::*;
 
+use ankle_core::experiments::literature::riener_edrich_dorsiflexing_moment as re;
+
+/// Experiment 1's CSV files, figure and report section.
 pub(super) fn write_passive(
     out: &Path,
     p: &passive::PassiveResult,
     md: &mut String,
 ) -> Result<(), AnkleError> {
-    use ankle_core::experiments::literature::riener_edrich_dorsiflexing_moment as re;
-    // CSV (a): sweeps.
-    let mut header = h(&[
+    write_sweeps_csv(out, p)?;
+    write_ramps_csv(out, p)?;
+    write_figure(out, p)?;
+    write_method(md, p);
+    check_table(md, &p.checks);
+    write_demers_details(md, &p.demers);
+    write_findings(md, p);
+    Ok(())
+}
+
+/// `passive_moment_angle.csv`: the quasi-static sweeps, with Riener & Edrich's moment.
+fn write_sweeps_csv(out: &Path, p: &passive::PassiveResult) -> Result<(), AnkleError> {
+    let header = h(&[
         "sweep",
         "knee_deg",
         "qa_deg",
@@ -61,9 +74,12 @@ pub(super) fn write_passive(
             );
         }
     }
-    write(&out.join("passive_moment_angle.csv"), &text)?;
-    // CSV (b): ramps.
-    header = h(&[
+    write(&out.join("passive_moment_angle.csv"), &text)
+}
+
+/// `passive_ramps.csv`: the slow moment ramps.
+fn write_ramps_csv(out: &Path, p: &passive::PassiveResult) -> Result<(), AnkleError> {
+    let header = h(&[
         "ramp",
         "time",
         "applied_moment",
@@ -73,7 +89,7 @@ pub(super) fn write_passive(
         "euler_y_deg",
         "euler_z_deg",
     ]);
-    text = header.join(",") + "\n";
+    let mut text = header.join(",") + "\n";
     for r in &p.ramps {
         for k in 0..r.time.len() {
             let e = r.euler[k].map(f64::to_degrees);
@@ -91,9 +107,23 @@ pub(super) fn write_passive(
             );
         }
     }
-    write(&out.join("passive_ramps.csv"), &text)?;
+    write(&out.join("passive_ramps.csv"), &text)
+}
 
-    // Figure.
+/// `passive_moment_angle.svg`: sweeps against Riener & Edrich, and the ramps.
+fn write_figure(out: &Path, p: &passive::PassiveResult) -> Result<(), AnkleError> {
+    let [pc, pd] = ramp_panels(p);
+    svg(
+        &out.join("passive_moment_angle.svg"),
+        "Experiment 1: passive moment-displacement (paper Fig. 3b)",
+        &[ankle_panel(p), subtalar_panel(p), pc, pd],
+        2,
+        (720, 520),
+    )
+}
+
+/// (a) the ankle sweep at each knee angle, its ligament share, and Riener & Edrich's curve.
+fn ankle_panel(p: &passive::PassiveResult) -> Panel {
     let qa: Vec<f64> = p
         .ankle_sweep
         .points
@@ -150,13 +180,18 @@ pub(super) fn write_passive(
                 .dashed(),
             );
     }
+    pa
+}
+
+/// (b) the subtalar sweep and its ligament and muscle shares.
+fn subtalar_panel(p: &passive::PassiveResult) -> Panel {
     let qs: Vec<f64> = p
         .subtalar_sweep
         .points
         .iter()
         .map(|q| q.qs.to_degrees())
         .collect();
-    let pb = Panel::new(
+    Panel::new(
         "(b) Passive subtalar torque vs subtalar angle (ankle 0°)",
         "subtalar angle qs (deg, inversion +)",
         "element torque about subtalar axis (N·m, inverting +)",
@@ -190,7 +225,11 @@ pub(super) fn write_passive(
             .map(|q| q.muscle_torque[1])
             .collect(),
         3,
-    ));
+    ))
+}
+
+/// (c), (d) the slow moment ramps about x and y.
+fn ramp_panels(p: &passive::PassiveResult) -> [Panel; 2] {
     let mut pc = Panel::new(
         "(c) Slow moment ramps about x (gravity off)",
         "foot Euler X (deg, dorsiflexion +)",
@@ -210,14 +249,11 @@ pub(super) fn write_passive(
             pd = pd.with(s)
         }
     }
-    svg(
-        &out.join("passive_moment_angle.svg"),
-        "Experiment 1: passive moment-displacement (paper Fig. 3b)",
-        &[pa, pb, pc, pd],
-        2,
-        (720, 520),
-    )?;
+    [pc, pd]
+}
 
+/// The section's heading, method paragraph and figure link.
+fn write_method(md: &mut String, p: &passive::PassiveResult) {
     let [df, pf, inv, ev] = p.ranges_deg;
     let _ = writeln!(md, "## 1. Passive moment-displacement (paper Fig. 3b)\n");
     let _ = writeln!(
@@ -251,8 +287,10 @@ pub(super) fn write_passive(
         md,
         "Data: `passive_moment_angle.csv` (sweeps), `passive_ramps.csv` (ramps).\n"
     );
-    check_table(md, &p.checks);
-    let d = &p.demers;
+}
+
+/// The numbers behind the DeMers et al. check.
+fn write_demers_details(md: &mut String, d: &passive::DemersComparison) {
     let _ = writeln!(
         md,
         "DeMers comparison details: at +20° / −20° Euler Y the ligament-only subtalar torque is \
@@ -265,6 +303,10 @@ pub(super) fn write_passive(
         d.model_moment_y[0], d.model_moment_y[1], d.demers_mx[0], d.demers_mx[1],
         d.model_moment_y[1] / d.model_moment_y[0]
     );
+}
+
+/// "Known deviations": each failed check explained from the model's numbers.
+fn write_findings(md: &mut String, p: &passive::PassiveResult) {
     let mut findings = Vec::new();
     let at = |c: &passive::MomentAngleCurve, deg: f64| {
         c.points
@@ -325,5 +367,4 @@ pub(super) fn write_passive(
         }
         md.push('\n');
     }
-    Ok(())
 }

@@ -212,11 +212,29 @@ pub fn run(model: &Model, cfg: &LoadsConfig) -> Result<LoadsResult> {
         .iter()
         .map(|d| bahr_pose(model, d.to_radians(), cfg.bahr_torque))
         .collect::<Result<Vec<_>>>()?;
-    let mut checks = Vec::new();
+    let mut checks = vec![failure_check(&names, &failure, &ramps, cfg)];
+    collateral_checks(&names, &ramps, &mut checks);
+    bahr_checks(&names, &bahr, cfg, &mut checks);
+    recruitment_checks(model, &names, &mut checks)?;
+    de_asla_checks(model, &mut checks)?;
+    Ok(LoadsResult {
+        ligament_names: names,
+        failure_load: failure,
+        ramps,
+        bahr,
+        checks,
+    })
+}
 
-    // Peak over all ramps relative to the failure load.
+/// The largest peak tension over its failure load, over every ligament and ramp.
+fn failure_check(
+    names: &[String],
+    failure: &[(f64, bool)],
+    ramps: &[RampLoads],
+    cfg: &LoadsConfig,
+) -> Check {
     let (mut worst, mut worst_at) = (0.0f64, String::new());
-    for r in &ramps {
+    for r in ramps {
         for (i, f) in r.peak_force.iter().enumerate() {
             let ratio = f / failure[i].0;
             if ratio > worst {
@@ -228,7 +246,7 @@ pub fn run(model: &Model, cfg: &LoadsConfig) -> Result<LoadsResult> {
             }
         }
     }
-    checks.push(Check::less(
+    Check::less(
         "ramp_loads_below_failure",
         worst,
         1.0,
@@ -239,13 +257,15 @@ pub fn run(model: &Model, cfg: &LoadsConfig) -> Result<LoadsResult> {
              loads: {FAILURE_SOURCE}",
             cfg.ramp_peak
         ),
-    ));
+    )
+}
 
-    // Lateral ligaments resist supination, the deltoid pronation (ramps 2: inverting, 3: everting).
-    let lat_inv = sum_named(&names, &ramps[2].peak_force, &LATERAL_COLLATERAL);
-    let med_inv = sum_named(&names, &ramps[2].peak_force, &DELTOID);
-    let lat_ev = sum_named(&names, &ramps[3].peak_force, &LATERAL_COLLATERAL);
-    let med_ev = sum_named(&names, &ramps[3].peak_force, &DELTOID);
+/// Lateral ligaments resist supination, the deltoid pronation (ramps 2: inverting, 3: everting).
+fn collateral_checks(names: &[String], ramps: &[RampLoads], checks: &mut Vec<Check>) {
+    let lat_inv = sum_named(names, &ramps[2].peak_force, &LATERAL_COLLATERAL);
+    let med_inv = sum_named(names, &ramps[2].peak_force, &DELTOID);
+    let lat_ev = sum_named(names, &ramps[3].peak_force, &LATERAL_COLLATERAL);
+    let med_ev = sum_named(names, &ramps[3].peak_force, &DELTOID);
     checks.push(Check::greater(
         "lateral_over_medial_in_inversion",
         lat_inv,
@@ -265,8 +285,10 @@ pub fn run(model: &Model, cfg: &LoadsConfig) -> Result<LoadsResult> {
         "N",
         format!("The deltoid sum (model value) over the lateral sum (reference column) in the everting ramp. {SIEGLER_SOURCE}"),
     ));
+}
 
-    // Bahr: ATaFL force grows from dorsiflexion to plantarflexion, CFL force is largest in DF.
+/// Bahr et al.: ATaFL force grows from dorsiflexion to plantarflexion, CFL force is largest in DF.
+fn bahr_checks(names: &[String], bahr: &[BahrPose], cfg: &LoadsConfig, checks: &mut Vec<Check>) {
     let at = |n: &str, p: &BahrPose| {
         names
             .iter()
@@ -314,8 +336,10 @@ pub fn run(model: &Model, cfg: &LoadsConfig) -> Result<LoadsResult> {
             list(&cfl)
         ),
     ));
+}
 
-    // ATaFL recruitment (the model's resting length comes from this source: a calibration check).
+/// ATaFL recruitment (the model's resting length comes from this source: a calibration check).
+fn recruitment_checks(model: &Model, names: &[String], checks: &mut Vec<Check>) -> Result<()> {
     if names.iter().any(|n| n == "ATaFL") {
         let i = names.iter().position(|n| n == "ATaFL").unwrap_or(0);
         let (f10, _) = rest_loads(model, [(-10.0f64).to_radians(), 0.0])?;
@@ -341,7 +365,11 @@ pub fn run(model: &Model, cfg: &LoadsConfig) -> Result<LoadsResult> {
             .calibrated(),
         );
     }
+    Ok(())
+}
 
+/// de Asla et al.: ATaFL and CFL lengths at neutral, maximal plantarflexion and dorsiflexion.
+fn de_asla_checks(model: &Model, checks: &mut Vec<Check>) -> Result<()> {
     // de Asla: lengths at neutral, maximal plantarflexion (50°) and dorsiflexion (20°).
     let [pf, df] = [model.range_of_motion[0][0], model.range_of_motion[0][1]];
     for (name, refs) in [
@@ -367,11 +395,5 @@ pub fn run(model: &Model, cfg: &LoadsConfig) -> Result<LoadsResult> {
             ));
         }
     }
-    Ok(LoadsResult {
-        ligament_names: names,
-        failure_load: failure,
-        ramps,
-        bahr,
-        checks,
-    })
+    Ok(())
 }

@@ -208,11 +208,7 @@ impl Integrator for Dopri5 {
             return Ok(stats);
         }
 
-        sys.rhs(t, &self.y, &mut self.k1);
-        stats.rhs_evals += 1;
-        if !all_finite(&self.k1) {
-            return Err(failure(t, &self.y, IntegrationFailure::NonFiniteState));
-        }
+        self.restart_fsal(sys, t, &mut stats)?;
         let mut target = course.target(t);
         let mut h = match o.h_init {
             Some(h) => h,
@@ -227,7 +223,6 @@ impl Integrator for Dopri5 {
         switches.start(sys, t, &self.y);
         // A stop just past a located kink (cleared when a step lands there).
         let mut event_target: Option<f64> = None;
-        let expo1 = 0.2 - BETA * 0.75;
         let mut facold: f64 = 1e-4;
         let mut reject = false;
         let mut nonfinite = 0usize;
@@ -273,43 +268,17 @@ impl Integrator for Dopri5 {
                 continue;
             }
 
-            let mut err = 0.0;
-            let (k1, k3, k4) = (&self.k1[..n], &self.k3[..n], &self.k4[..n]);
-            let (k5, k6, k7) = (&self.k5[..n], &self.k6[..n], &self.k7[..n]);
-            let (y, ynew, atol) = (&self.y[..n], &self.ynew[..n], &self.atol[..n]);
-            for i in 0..n {
-                let e = h
-                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-                let sk = atol[i] + o.rtol * y[i].abs().max(ynew[i].abs());
-                err += (e / sk).powi(2);
-            }
-            let err = (err / n.max(1) as f64).sqrt();
-            let fac11 = err.powf(expo1);
-            // Lund stabilisation: the PI controller of Hairer's DOPRI5.
-            let fac = (fac11 / facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-            let mut hnew = h / fac;
-
-            if err.is_nan() || err > 1.0 {
-                stats.rejected += 1;
-                last_nonfinite = false;
-                reject = true;
-                h /= (fac11 / SAFE).min(1.0 / FAC_MIN);
-                if !h.is_finite() {
-                    h = hh / 10.0;
-                }
-                continue;
-            }
-
-            if let Some(hlamb) = self.stiffness(h) {
-                // Outside the stability region a loose relative test accepts a growing state.
-                if o.rtol >= LOOSE_RTOL && hlamb > UNSTABLE_H_LAMBDA {
+            let (err, mut hnew) = match self.judge(h, hh, o.rtol, facold) {
+                Verdict::Accept { err, h_next } => (err, h_next),
+                Verdict::Retry { h: h_retry, error } => {
                     stats.rejected += 1;
                     reject = true;
-                    h *= STABILITY_LIMIT / hlamb;
+                    // An error-test failure is a finite one; a stability retry keeps the reason.
+                    last_nonfinite &= !error;
+                    h = h_retry;
                     continue;
                 }
-                hnew = hnew.min(h * STABILITY_LIMIT / hlamb);
-            }
+            };
             self.store_dense(h);
             if switches.changed(sys, t_new, &self.ynew) && !at_event {
                 // A kink inside the step: redo it up to just past the first one.
@@ -330,25 +299,13 @@ impl Integrator for Dopri5 {
             t = t_new;
             std::mem::swap(&mut self.y, &mut self.ynew);
             std::mem::swap(&mut self.k1, &mut self.k7);
-            while let Some((k, tk)) = course.due(t) {
-                if tk == t {
-                    observe(sys, k, tk, &self.y);
-                } else {
-                    self.dense(tk, t_old, h);
-                    observe(sys, k, tk, &self.yout);
-                }
-                course.done();
-            }
+            self.observe_due(sys, &mut course, observe, (t_old, t, h));
             if course.finished() {
                 return Ok(stats);
             }
             if lands && course.is_knot(t) {
                 // The right-hand side may jump here: restart FSAL from the right limit.
-                sys.rhs(t, &self.y, &mut self.k1);
-                stats.rhs_evals += 1;
-                if !all_finite(&self.k1) {
-                    return Err(failure(t, &self.y, IntegrationFailure::NonFiniteState));
-                }
+                self.restart_fsal(sys, t, &mut stats)?;
             }
             target = course.target(t);
             hnew = hnew.min(o.h_max);
@@ -363,7 +320,93 @@ impl Integrator for Dopri5 {
     }
 }
 
+/// What the error and stability tests make of a computed step.
+enum Verdict {
+    /// Accept it; `h_next` is the controller's next step size.
+    Accept { err: f64, h_next: f64 },
+    /// Redo it with step `h`; `error`: the error test failed (else the stability test).
+    Retry { h: f64, error: bool },
+}
+
 impl Dopri5 {
+    /// The error test with Lund's PI controller (Hairer's DOPRI5), then the stiffness test:
+    /// outside the stability region a loose relative test would accept a growing state.
+    /// `h_fitted`: the step before any cut, `facold`: the previous accepted error (≥ 1e-4).
+    fn judge(&self, h: f64, h_fitted: f64, rtol: f64, facold: f64) -> Verdict {
+        let expo1 = 0.2 - BETA * 0.75;
+        let err = self.error_norm(h, rtol);
+        let fac11 = err.powf(expo1);
+        let fac = (fac11 / facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+        let mut h_next = h / fac;
+        if err.is_nan() || err > 1.0 {
+            let mut h = h / (fac11 / SAFE).min(1.0 / FAC_MIN);
+            if !h.is_finite() {
+                h = h_fitted / 10.0;
+            }
+            return Verdict::Retry { h, error: true };
+        }
+        if let Some(hlamb) = self.stiffness(h) {
+            if rtol >= LOOSE_RTOL && hlamb > UNSTABLE_H_LAMBDA {
+                return Verdict::Retry {
+                    h: h * (STABILITY_LIMIT / hlamb),
+                    error: false,
+                };
+            }
+            h_next = h_next.min(h * STABILITY_LIMIT / hlamb);
+        }
+        Verdict::Accept { err, h_next }
+    }
+
+    /// k1 = f(t, y) (first-same-as-last restarted); a non-finite value ends the run.
+    fn restart_fsal<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        stats: &mut Stats,
+    ) -> Result<()> {
+        sys.rhs(t, &self.y, &mut self.k1);
+        stats.rhs_evals += 1;
+        if !all_finite(&self.k1) {
+            return Err(failure(t, &self.y, IntegrationFailure::NonFiniteState));
+        }
+        Ok(())
+    }
+
+    /// The RMS of the embedded error estimate of the step just computed, scaled by the tolerances.
+    fn error_norm(&self, h: f64, rtol: f64) -> f64 {
+        let n = self.n;
+        let mut err = 0.0;
+        let (k1, k3, k4) = (&self.k1[..n], &self.k3[..n], &self.k4[..n]);
+        let (k5, k6, k7) = (&self.k5[..n], &self.k6[..n], &self.k7[..n]);
+        let (y, ynew, atol) = (&self.y[..n], &self.ynew[..n], &self.atol[..n]);
+        for i in 0..n {
+            let e =
+                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            let sk = atol[i] + rtol * y[i].abs().max(ynew[i].abs());
+            err += (e / sk).powi(2);
+        }
+        (err / n.max(1) as f64).sqrt()
+    }
+
+    /// Hands every output time of the accepted step (t_old, t = t_old + h) to `observe`.
+    fn observe_due<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        course: &mut Course<'_>,
+        observe: &mut super::Observer<'_, S>,
+        (t_old, t, h): (f64, f64, f64),
+    ) {
+        while let Some((k, tk)) = course.due(t) {
+            if tk == t {
+                observe(sys, k, tk, &self.y);
+            } else {
+                self.dense(tk, t_old, h);
+                observe(sys, k, tk, &self.yout);
+            }
+            course.done();
+        }
+    }
+
     /// Stages 2..7 of one step from (t, y, k1); false if any value is non-finite.
     fn stages<S: OdeSystem + ?Sized>(
         &mut self,

@@ -275,203 +275,219 @@ fn check_mass_matrix(model: &Model) -> Result<()> {
     Ok(())
 }
 
-impl Model {
-    /// Validate and compile.
-    pub fn from_spec(spec: ModelSpec) -> Result<Model> {
-        if spec.schema_version != SCHEMA_VERSION {
+/// The joint and foot frames, and the range of motion, of a spec's `kinematics`.
+struct Frames {
+    ankle: IsometryMatrix3<f64>,
+    subtalar: IsometryMatrix3<f64>,
+    foot: IsometryMatrix3<f64>,
+    range_of_motion: [[f64; 2]; 2],
+}
+
+fn check_header(spec: &ModelSpec) -> Result<()> {
+    if spec.schema_version != SCHEMA_VERSION {
+        return Err(AnkleError::model(
+            "schema_version",
+            format!(
+                "unsupported version {} (this build reads {SCHEMA_VERSION})",
+                spec.schema_version
+            ),
+        ));
+    }
+    if spec.name.trim().is_empty() {
+        return Err(AnkleError::model("name", "must not be empty"));
+    }
+    if let Some(k) = &spec.knee_angle_deg {
+        num("knee_angle_deg", k)?;
+    }
+    Ok(())
+}
+
+fn compile_frames(k: &crate::spec::KinematicsSpec) -> Result<Frames> {
+    let deg = std::f64::consts::PI / 180.0;
+    let ga = num("kinematics.ankle.gamma_deg", &k.ankle.gamma_deg)? * deg;
+    let ba = num("kinematics.ankle.beta_deg", &k.ankle.beta_deg)? * deg;
+    let ta = vec3("kinematics.ankle.origin", &k.ankle.origin)?;
+    let gs = num("kinematics.subtalar.gamma_deg", &k.subtalar.gamma_deg)? * deg;
+    let bs = num("kinematics.subtalar.beta_deg", &k.subtalar.beta_deg)? * deg;
+    let tas = vec3(
+        "kinematics.subtalar.origin_in_ankle",
+        &k.subtalar.origin_in_ankle,
+    )?;
+    let fe = vec3("kinematics.foot.euler_xyz_deg", &k.foot.euler_xyz_deg)? * deg;
+    let fo = vec3("kinematics.foot.origin", &k.foot.origin)?;
+    let mut rom = [[0.0; 2]; 2];
+    for (j, (name, r)) in [
+        ("ankle", k.range_of_motion_deg.ankle),
+        ("subtalar", k.range_of_motion_deg.subtalar),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let p = format!("kinematics.range_of_motion_deg.{name}");
+        finite(&format!("{p}[0]"), r[0])?;
+        finite(&format!("{p}[1]"), r[1])?;
+        if r[0] >= r[1] {
             return Err(AnkleError::model(
-                "schema_version",
-                format!(
-                    "unsupported version {} (this build reads {SCHEMA_VERSION})",
-                    spec.schema_version
-                ),
+                p,
+                format!("lower bound {} must be below upper bound {}", r[0], r[1]),
             ));
         }
-        if spec.name.trim().is_empty() {
-            return Err(AnkleError::model("name", "must not be empty"));
-        }
-        if let Some(k) = &spec.knee_angle_deg {
-            num("knee_angle_deg", k)?;
-        }
-        let k = &spec.kinematics;
-        let deg = std::f64::consts::PI / 180.0;
-        let ga = num("kinematics.ankle.gamma_deg", &k.ankle.gamma_deg)? * deg;
-        let ba = num("kinematics.ankle.beta_deg", &k.ankle.beta_deg)? * deg;
-        let ta = vec3("kinematics.ankle.origin", &k.ankle.origin)?;
-        let gs = num("kinematics.subtalar.gamma_deg", &k.subtalar.gamma_deg)? * deg;
-        let bs = num("kinematics.subtalar.beta_deg", &k.subtalar.beta_deg)? * deg;
-        let tas = vec3(
-            "kinematics.subtalar.origin_in_ankle",
-            &k.subtalar.origin_in_ankle,
-        )?;
-        let fe = vec3("kinematics.foot.euler_xyz_deg", &k.foot.euler_xyz_deg)? * deg;
-        let fo = vec3("kinematics.foot.origin", &k.foot.origin)?;
-        let mut rom = [[0.0; 2]; 2];
-        for (j, (name, r)) in [
-            ("ankle", k.range_of_motion_deg.ankle),
-            ("subtalar", k.range_of_motion_deg.subtalar),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            let p = format!("kinematics.range_of_motion_deg.{name}");
-            finite(&format!("{p}[0]"), r[0])?;
-            finite(&format!("{p}[1]"), r[1])?;
-            if r[0] >= r[1] {
-                return Err(AnkleError::model(
-                    p,
-                    format!("lower bound {} must be below upper bound {}", r[0], r[1]),
-                ));
-            }
-            rom[j] = [r[0] * deg, r[1] * deg];
-        }
-
-        let joint_limits = spec.joint_limits.as_ref().map(joint_limits).transpose()?;
-
-        let ankle_frame =
-            IsometryMatrix3::from_parts(Translation3::from(ta), axis_frame_rotation(ga, ba));
-        let t_as =
-            IsometryMatrix3::from_parts(Translation3::from(tas), axis_frame_rotation(gs, bs));
-        let subtalar_frame = ankle_frame * t_as;
-        let foot_frame = IsometryMatrix3::from_parts(
+        rom[j] = [r[0] * deg, r[1] * deg];
+    }
+    let ankle = IsometryMatrix3::from_parts(Translation3::from(ta), axis_frame_rotation(ga, ba));
+    let t_as = IsometryMatrix3::from_parts(Translation3::from(tas), axis_frame_rotation(gs, bs));
+    Ok(Frames {
+        ankle,
+        subtalar: ankle * t_as,
+        foot: IsometryMatrix3::from_parts(
             Translation3::from(fo),
             rotation_from_euler_xyz([fe[0], fe[1], fe[2]]),
-        );
+        ),
+        range_of_motion: rom,
+    })
+}
+
+/// Element names seen so far: each must be non-empty and unique across ligaments and muscles.
+#[derive(Default)]
+struct ElementNames(std::collections::HashSet<String>);
+
+impl ElementNames {
+    fn check(&mut self, path: String, name: &str) -> Result<()> {
+        if name.trim().is_empty() {
+            return Err(AnkleError::model(path, "must not be empty"));
+        }
+        if !self.0.insert(name.to_string()) {
+            return Err(AnkleError::model(
+                path,
+                format!("duplicate element name \"{name}\""),
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn compile_ligaments(spec: &ModelSpec, names: &mut ElementNames) -> Result<Vec<Ligament>> {
+    let mut ligaments = Vec::with_capacity(spec.ligaments.len());
+    for (i, l) in spec.ligaments.iter().enumerate() {
+        let p = format!("ligaments[{i}]");
+        names.check(format!("{p}.name"), &l.name)?;
+        let path = compile_path(&format!("{p}.path"), &l.path)?;
+        let params = LigamentParams {
+            resting_length: num(&format!("{p}.resting_length"), &l.resting_length)?,
+            elastic_a: num(&format!("{p}.elastic_a"), &l.elastic_a)?,
+            elastic_b: num(&format!("{p}.elastic_b"), &l.elastic_b)?,
+            relaxation_g1: num(&format!("{p}.relaxation_g1"), &l.relaxation_g1)?,
+            relaxation_tau1: num(&format!("{p}.relaxation_tau1"), &l.relaxation_tau1)?,
+            max_force: num(&format!("{p}.max_force"), &l.max_force)?,
+        };
+        params.validate(&p)?;
+        ligaments.push(Ligament {
+            name: l.name.clone(),
+            full_name: l.full_name.clone().unwrap_or_else(|| l.name.clone()),
+            path,
+            params,
+        });
+    }
+    Ok(ligaments)
+}
+
+fn compile_muscle_params(p: &str, m: &crate::spec::MuscleSpec) -> Result<MuscleParams> {
+    let f = |name: &str, n: &Num| num(&format!("{p}.{name}"), n);
+    let params = MuscleParams {
+        max_isometric_force: f("max_isometric_force", &m.max_isometric_force)?,
+        optimal_fiber_length: f("optimal_fiber_length", &m.optimal_fiber_length)?,
+        tendon_slack_length: f("tendon_slack_length", &m.tendon_slack_length)?,
+        pennation_at_optimal: f("pennation_at_optimal_deg", &m.pennation_at_optimal_deg)?
+            .to_radians(),
+        max_contraction_velocity: f("max_contraction_velocity", &m.max_contraction_velocity)?,
+        activation_time_constant: f("activation_time_constant", &m.activation_time_constant)?,
+        deactivation_time_constant: f("deactivation_time_constant", &m.deactivation_time_constant)?,
+        tendon_strain_at_max_force: f("tendon_strain_at_max_force", &m.tendon_strain_at_max_force)?,
+        passive_strain_at_max_force: f(
+            "passive_strain_at_max_force",
+            &m.passive_strain_at_max_force,
+        )?,
+        passive_shape: f("passive_shape", &m.passive_shape)?,
+    };
+    params.validate(p).map_err(|e| match e {
+        // The file field is in degrees; say so.
+        AnkleError::Model { path, message } if path.ends_with("pennation_at_optimal") => {
+            AnkleError::Model {
+                path: format!("{path}_deg"),
+                message,
+            }
+        }
+        other => other,
+    })?;
+    Ok(params)
+}
+
+fn compile_muscles(spec: &ModelSpec, names: &mut ElementNames) -> Result<Vec<Muscle>> {
+    let mut muscles = Vec::with_capacity(spec.muscles.len());
+    for (i, m) in spec.muscles.iter().enumerate() {
+        let p = format!("muscles[{i}]");
+        names.check(format!("{p}.name"), &m.name)?;
+        muscles.push(Muscle {
+            name: m.name.clone(),
+            full_name: m.full_name.clone().unwrap_or_else(|| m.name.clone()),
+            path: compile_path(&format!("{p}.path"), &m.path)?,
+            params: compile_muscle_params(&p, m)?,
+            law: compile_law(&p, m)?,
+        });
+    }
+    Ok(muscles)
+}
+
+fn compile_curves(c: &crate::spec::MuscleCurvesSpec) -> Result<MuscleCurves> {
+    for (i, v) in c
+        .force_length
+        .x
+        .iter()
+        .chain(c.force_length.y.iter())
+        .enumerate()
+    {
+        finite(&format!("muscle_curves.force_length[{i}]"), *v)?;
+    }
+    let force_length = NaturalCubicSpline::new(c.force_length.x.clone(), c.force_length.y.clone())
+        .map_err(|e| AnkleError::model("muscle_curves.force_length", e.to_string()))?;
+    let af = positive("muscle_curves.fv_shortening_af", &c.fv_shortening_af)?;
+    let ecc = num("muscle_curves.fv_eccentric_max", &c.fv_eccentric_max)?;
+    if ecc <= 1.0 {
+        return Err(AnkleError::model(
+            "muscle_curves.fv_eccentric_max",
+            format!("must be > 1 (got {ecc})"),
+        ));
+    }
+    Ok(MuscleCurves {
+        force_length,
+        fv_shortening_af: af,
+        fv_eccentric_max: ecc,
+        // Damping makes the fibre-velocity root unique; zero would divide by zero at a = 0.
+        passive_damping: positive("muscle_curves.passive_damping", &c.passive_damping)?,
+        tendon_shape: positive("muscle_curves.tendon_shape", &c.tendon_shape)?,
+    })
+}
+
+impl Model {
+    /// Build a model from its file form; errors name the field (`muscles[3].tendon_slack_length`).
+    pub fn from_spec(spec: ModelSpec) -> Result<Model> {
+        check_header(&spec)?;
+        let frames = compile_frames(&spec.kinematics)?;
+        let joint_limits = spec.joint_limits.as_ref().map(joint_limits).transpose()?;
         let gravity = vec3("gravity", &spec.gravity)?;
         let talus = compile_body("bodies.talus", &spec.bodies.talus)?;
         let foot = compile_body("bodies.foot", &spec.bodies.foot)?;
+        let mut names = ElementNames::default();
+        let ligaments = compile_ligaments(&spec, &mut names)?;
+        let muscles = compile_muscles(&spec, &mut names)?;
+        let curves = compile_curves(&spec.muscle_curves)?;
 
-        let mut names = std::collections::HashSet::new();
-        let mut check_name = |path: String, name: &str| -> Result<()> {
-            if name.trim().is_empty() {
-                return Err(AnkleError::model(path, "must not be empty"));
-            }
-            if !names.insert(name.to_string()) {
-                return Err(AnkleError::model(
-                    path,
-                    format!("duplicate element name \"{name}\""),
-                ));
-            }
-            Ok(())
+        let joint_at = |frame: &IsometryMatrix3<f64>| Joint {
+            axis: frame.rotation * Vector3::x(),
+            origin: frame.translation.vector,
         };
-
-        let mut ligaments = Vec::with_capacity(spec.ligaments.len());
-        for (i, l) in spec.ligaments.iter().enumerate() {
-            let p = format!("ligaments[{i}]");
-            check_name(format!("{p}.name"), &l.name)?;
-            let path = compile_path(&format!("{p}.path"), &l.path)?;
-            let params = LigamentParams {
-                resting_length: num(&format!("{p}.resting_length"), &l.resting_length)?,
-                elastic_a: num(&format!("{p}.elastic_a"), &l.elastic_a)?,
-                elastic_b: num(&format!("{p}.elastic_b"), &l.elastic_b)?,
-                relaxation_g1: num(&format!("{p}.relaxation_g1"), &l.relaxation_g1)?,
-                relaxation_tau1: num(&format!("{p}.relaxation_tau1"), &l.relaxation_tau1)?,
-                max_force: num(&format!("{p}.max_force"), &l.max_force)?,
-            };
-            params.validate(&p)?;
-            ligaments.push(Ligament {
-                name: l.name.clone(),
-                full_name: l.full_name.clone().unwrap_or_else(|| l.name.clone()),
-                path,
-                params,
-            });
-        }
-
-        let mut muscles = Vec::with_capacity(spec.muscles.len());
-        for (i, m) in spec.muscles.iter().enumerate() {
-            let p = format!("muscles[{i}]");
-            check_name(format!("{p}.name"), &m.name)?;
-            let path = compile_path(&format!("{p}.path"), &m.path)?;
-            let f = |name: &str, n: &Num| num(&format!("{p}.{name}"), n);
-            let params = MuscleParams {
-                max_isometric_force: f("max_isometric_force", &m.max_isometric_force)?,
-                optimal_fiber_length: f("optimal_fiber_length", &m.optimal_fiber_length)?,
-                tendon_slack_length: f("tendon_slack_length", &m.tendon_slack_length)?,
-                pennation_at_optimal: f("pennation_at_optimal_deg", &m.pennation_at_optimal_deg)?
-                    * deg,
-                max_contraction_velocity: f(
-                    "max_contraction_velocity",
-                    &m.max_contraction_velocity,
-                )?,
-                activation_time_constant: f(
-                    "activation_time_constant",
-                    &m.activation_time_constant,
-                )?,
-                deactivation_time_constant: f(
-                    "deactivation_time_constant",
-                    &m.deactivation_time_constant,
-                )?,
-                tendon_strain_at_max_force: f(
-                    "tendon_strain_at_max_force",
-                    &m.tendon_strain_at_max_force,
-                )?,
-                passive_strain_at_max_force: f(
-                    "passive_strain_at_max_force",
-                    &m.passive_strain_at_max_force,
-                )?,
-                passive_shape: f("passive_shape", &m.passive_shape)?,
-            };
-            params.validate(&p).map_err(|e| match e {
-                // The file field is in degrees; say so.
-                AnkleError::Model { path, message } if path.ends_with("pennation_at_optimal") => {
-                    AnkleError::Model {
-                        path: format!("{path}_deg"),
-                        message,
-                    }
-                }
-                other => other,
-            })?;
-            let law = compile_law(&p, m)?;
-            muscles.push(Muscle {
-                name: m.name.clone(),
-                full_name: m.full_name.clone().unwrap_or_else(|| m.name.clone()),
-                path,
-                params,
-                law,
-            });
-        }
-
-        let c = &spec.muscle_curves;
-        for (i, v) in c
-            .force_length
-            .x
-            .iter()
-            .chain(c.force_length.y.iter())
-            .enumerate()
-        {
-            finite(&format!("muscle_curves.force_length[{i}]"), *v)?;
-        }
-        let force_length =
-            NaturalCubicSpline::new(c.force_length.x.clone(), c.force_length.y.clone())
-                .map_err(|e| AnkleError::model("muscle_curves.force_length", e.to_string()))?;
-        let af = positive("muscle_curves.fv_shortening_af", &c.fv_shortening_af)?;
-        let ecc = num("muscle_curves.fv_eccentric_max", &c.fv_eccentric_max)?;
-        if ecc <= 1.0 {
-            return Err(AnkleError::model(
-                "muscle_curves.fv_eccentric_max",
-                format!("must be > 1 (got {ecc})"),
-            ));
-        }
-        // Damping makes the fibre-velocity root unique; zero would divide by zero at a = 0.
-        let damping = positive("muscle_curves.passive_damping", &c.passive_damping)?;
-        let tendon_shape = positive("muscle_curves.tendon_shape", &c.tendon_shape)?;
-        let curves = MuscleCurves {
-            force_length,
-            fv_shortening_af: af,
-            fv_eccentric_max: ecc,
-            passive_damping: damping,
-            tendon_shape,
-        };
-
-        let ankle = Joint {
-            axis: ankle_frame.rotation * Vector3::x(),
-            origin: ankle_frame.translation.vector,
-        };
-        let subtalar = Joint {
-            axis: subtalar_frame.rotation * Vector3::x(),
-            origin: subtalar_frame.translation.vector,
-        };
-        let reference_point = match &k.reference_point {
+        let (ankle, subtalar) = (joint_at(&frames.ankle), joint_at(&frames.subtalar));
+        let reference_point = match &spec.kinematics.reference_point {
             Some(p) => vec3("kinematics.reference_point", p)?,
             None => common_perpendicular_midpoint(
                 ankle.origin,
@@ -480,13 +496,12 @@ impl Model {
                 subtalar.axis,
             ),
         };
-
         check_axes(&ankle, &subtalar)?;
         let mut model = Model {
             side: spec.side,
-            ankle_frame,
-            subtalar_frame,
-            foot_frame,
+            ankle_frame: frames.ankle,
+            subtalar_frame: frames.subtalar,
+            foot_frame: frames.foot,
             ankle,
             subtalar,
             reference_point,
@@ -496,7 +511,7 @@ impl Model {
             ligaments,
             muscles,
             curves,
-            range_of_motion: rom,
+            range_of_motion: frames.range_of_motion,
             joint_limits,
             anatomical_sign: Vector3::new(1.0, 1.0, 1.0),
             spec,

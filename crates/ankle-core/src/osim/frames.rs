@@ -30,8 +30,8 @@ pub(super) fn kinematics_spec(
     let range_deg = |j: &Joint, coord: &str| -> [f64; 2] {
         j.coordinates
             .iter()
-            .find(|c| c.0 == coord)
-            .map(|c| [c.1[0].to_degrees(), c.1[1].to_degrees()])
+            .find(|c| c.name == coord)
+            .map(|c| [c.range[0].to_degrees(), c.range[1].to_degrees()])
             .unwrap_or([-90.0, 90.0])
     };
     KinematicsSpec {

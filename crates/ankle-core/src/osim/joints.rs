@@ -21,8 +21,17 @@ pub(super) struct Joint {
     pub(super) x_bm: Xf,
     pub(super) rotations: Vec<TransformAxis>,
     pub(super) translations: Vec<TransformAxis>,
-    /// name → (range, default, locked)
-    pub(super) coordinates: Vec<(String, [f64; 2], f64, bool)>,
+    pub(super) coordinates: Vec<Coordinate>,
+}
+
+/// One of a joint's generalised coordinates, as the file declares it.
+#[derive(Debug, Clone)]
+pub(super) struct Coordinate {
+    pub(super) name: String,
+    /// `<range>` (rad or m); unbounded when the file gives none.
+    pub(super) range: [f64; 2],
+    pub(super) default_value: f64,
+    pub(super) locked: bool,
 }
 
 impl Joint {
@@ -132,9 +141,12 @@ pub(super) fn parse_joint(j: Node) -> Result<Joint> {
             let range = range_of(c)
                 .map_err(|e| err(format!("joint {name}: {}", message_of(e))))?
                 .unwrap_or([-1e9, 1e9]);
-            let default = float(c, "default_value").unwrap_or(0.0);
-            let locked = text(c, "locked").map(|s| s == "true").unwrap_or(false);
-            coordinates.push((name_of(c), range, default, locked));
+            coordinates.push(Coordinate {
+                name: name_of(c),
+                range,
+                default_value: float(c, "default_value").unwrap_or(0.0),
+                locked: text(c, "locked").map(|s| s == "true").unwrap_or(false),
+            });
         }
     }
     match class.as_str() {
@@ -170,7 +182,7 @@ pub(super) fn parse_joint(j: Node) -> Result<Joint> {
         "PinJoint" => {
             let c = coordinates
                 .first()
-                .map(|c| c.0.clone())
+                .map(|c| c.name.clone())
                 .ok_or_else(|| err(format!("PinJoint {name}: no coordinate")))?;
             rotations.push(TransformAxis {
                 axis: Vector3::z(),

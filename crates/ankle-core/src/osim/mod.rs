@@ -104,6 +104,7 @@ fn err(message: impl Into<String>) -> AnkleError {
 }
 
 mod bodies;
+mod chain;
 mod frames;
 mod functions;
 mod geometry;
@@ -113,6 +114,7 @@ mod unsupported;
 mod xml;
 
 use bodies::*;
+use chain::*;
 use frames::*;
 pub use functions::SimmSpline;
 use functions::*;
@@ -148,169 +150,107 @@ fn sv(v: Vector3<f64>, what: impl AsRef<str>) -> Vec3 {
 
 const MUSCLE_CLASSES: [&str; 2] = ["Thelen2003Muscle", "Millard2012EquilibriumMuscle"];
 
-/// Import an OpenSim 4 model's right ankle complex.
-pub fn import_with(xml: &str, opts: &ImportOptions) -> Result<(ModelSpec, ImportReport)> {
-    if !opts.knee_deg.is_finite() {
-        return Err(AnkleError::input("knee_deg", "not finite"));
-    }
-    let doc = Document::parse(xml).map_err(|e| AnkleError::Parse {
+fn parse_document(xml: &str) -> Result<Document<'_>> {
+    Document::parse(xml).map_err(|e| AnkleError::Parse {
         line: e.pos().row as usize,
         column: e.pos().col as usize,
         message: format!("osim XML: {e}"),
-    })?;
-    let root = doc.root_element();
-    let model = child(root, "Model").ok_or_else(|| err("no <Model> element"))?;
+    })
+}
+
+/// The `<Model>` element of an OpenSim 4 document.
+fn model_element<'a, 'i>(doc: &'a Document<'i>) -> Result<Node<'a, 'i>> {
+    let model = child(doc.root_element(), "Model").ok_or_else(|| err("no <Model> element"))?;
     if child(model, "JointSet").is_none() {
         return Err(err(
             "no <JointSet>: only the OpenSim 4 file format is read (open and save the model \
              in OpenSim 4 to convert it)",
         ));
     }
-    let model_name = name_of(model);
-    let mut report = ImportReport {
-        model_name: model_name.clone(),
-        ..ImportReport::default()
-    };
+    Ok(model)
+}
 
-    // ---- joints, by child body
-    let mut joints: HashMap<String, Joint> = HashMap::new();
-    let mut unread = Vec::new();
-    for j in set_objects(model, "JointSet") {
-        let jt = parse_joint(j);
-        match jt {
-            Ok(jt) => {
-                joints.insert(jt.child_body.clone(), jt);
-            }
-            Err(e) => {
-                let why = format!("joint {} not read: {}", name_of(j), message_of(e));
-                report.notes.push(why.clone());
-                unread.push(why);
-            }
-        }
-    }
-    let joint_of = |body: &str| -> Result<&Joint> {
-        joints.get(body).ok_or_else(|| {
-            let why = if unread.is_empty() {
-                String::new()
-            } else {
-                format!(" ({})", unread.join("; "))
-            };
-            err(format!("no joint has body {body} as its child{why}"))
-        })
-    };
-    let ankle = joint_of("talus_r")?;
-    let subtalar = joint_of("calcn_r")?;
-    let mtp = joint_of("toes_r")?;
-    let knee = joint_of("tibia_r")?;
-    for (j, parent) in [
-        (ankle, "tibia_r"),
-        (subtalar, "talus_r"),
-        (mtp, "calcn_r"),
-        (knee, "femur_r"),
-    ] {
-        if j.parent_body != parent {
-            return Err(err(format!(
-                "joint {}: parent body {} (expected {parent})",
-                j.name, j.parent_body
-            )));
-        }
-    }
-    let (ankle_axis_f, ankle_coord) = ankle.revolute_axis()?;
-    let (sub_axis_f, sub_coord) = subtalar.revolute_axis()?;
-
-    // Knee coordinate and its range.
-    let knee_coord = knee
-        .coordinates
-        .iter()
-        .find(|c| !c.3)
-        .or(knee.coordinates.first())
-        .map(|c| c.0.clone());
-    let knee_q = -opts.knee_deg.to_radians();
-    if let Some(kc) = &knee_coord {
-        if let Some(c) = knee.coordinates.iter().find(|c| &c.0 == kc) {
-            if knee_q < c.1[0] - 1e-12 || knee_q > c.1[1] + 1e-12 {
-                return Err(AnkleError::input(
-                    "knee_deg",
-                    format!(
-                        "{} deg is outside {kc}'s range [{:.4}, {:.4}] rad",
-                        opts.knee_deg, c.1[0], c.1[1]
-                    ),
-                ));
-            }
-        }
-    }
-    // Coordinate values at the import pose: ankle, subtalar and mtp 0, knee at knee_q,
-    // everything else at its default.
-    let mut coord_value: HashMap<String, f64> = HashMap::new();
-    for j in joints.values() {
-        for c in &j.coordinates {
-            coord_value.insert(c.0.clone(), c.2);
-        }
-    }
-    for c in [&ankle_coord, &sub_coord] {
-        coord_value.insert(c.clone(), 0.0);
-    }
-    for c in &mtp.coordinates {
-        coord_value.insert(c.0.clone(), 0.0);
-    }
-    if let Some(kc) = &knee_coord {
-        coord_value.insert(kc.clone(), knee_q);
-    }
-    let q = |c: &str| coord_value.get(c).copied().unwrap_or(0.0);
-    if mtp.class != "WeldJoint" {
-        report.notes.push(format!(
-            "joint {} welded at its coordinates = 0 (toes rigid with the foot)",
-            mtp.name
-        ));
-    }
-
-    // ---- body poses in tibia_r at the neutral pose
-    let mut pose: HashMap<&str, Xf> = HashMap::new();
-    pose.insert("tibia_r", Xf::identity());
-    let x_talus = ankle.x_pb(&q);
-    pose.insert("talus_r", x_talus);
-    let x_calcn = x_talus.compose(&subtalar.x_pb(&q));
-    pose.insert("calcn_r", x_calcn);
-    pose.insert("toes_r", x_calcn.compose(&mtp.x_pb(&q)));
-    pose.insert("femur_r", knee.x_pb(&q).inverse());
-
-    // O: origin at the ankle joint centre (origin of the ankle's parent offset frame), axes
-    // of tibia_r relabelled by C.
-    let c = c_mat();
-    let ankle_centre = ankle.x_pf.t;
-    let to_o = |body: &str, p: &Vector3<f64>| -> Option<Vector3<f64>> {
-        pose.get(body).map(|x| c * (x.apply(p) - ankle_centre))
-    };
-
-    // ---- kinematics
-    let kinematics = kinematics_spec(
-        (ankle, &ankle_axis_f, &ankle_coord),
-        (subtalar, &sub_axis_f, &sub_coord),
-        &x_talus,
-        &x_calcn,
-        &ankle_centre,
-    );
-
-    // ---- gravity
+/// The file's gravity in O (OpenSim's default when absent).
+fn gravity_spec(model: Node, c: &Matrix3<f64>) -> Result<Vec3> {
     let g = model
         .children()
         .find(|n| n.is_element() && n.tag_name().name() == "gravity")
         .map(|_| vec3_of(model, "gravity"))
         .transpose()?
         .unwrap_or_else(|| Vector3::new(0.0, -9.80665, 0.0));
-    let gravity = sv(
+    Ok(sv(
         c * g,
         "model gravity (ground frame), tibia parallel to ground (shank vertical): -y -> -z",
-    );
+    ))
+}
 
-    // ---- bodies
+/// The default model's ligaments when asked for, else none; noted in `report`.
+fn ligaments_of(
+    opts: &ImportOptions,
+    default: &Model,
+    report: &mut ImportReport,
+) -> Vec<crate::spec::LigamentSpec> {
+    if opts.with_default_ligaments {
+        report
+            .notes
+            .push("ligaments: the 12 of the default model (sites on gait2392's meshes)".into());
+        default.spec.ligaments.clone()
+    } else {
+        report
+            .notes
+            .push("ligaments: none (the OpenSim model has none)".into());
+        Vec::new()
+    }
+}
+
+/// Import an OpenSim 4 model's right ankle complex.
+pub fn import_with(xml: &str, opts: &ImportOptions) -> Result<(ModelSpec, ImportReport)> {
+    if !opts.knee_deg.is_finite() {
+        return Err(AnkleError::input("knee_deg", "not finite"));
+    }
+    let doc = parse_document(xml)?;
+    let model = model_element(&doc)?;
+    let model_name = name_of(model);
+    let mut report = ImportReport {
+        model_name: model_name.clone(),
+        ..ImportReport::default()
+    };
+
+    let (joints, unread) = read_joints(model, &mut report);
+    let chain = Chain::find(&joints, &unread)?;
+    let (ankle_axis_f, ankle_coord) = chain.ankle.revolute_axis()?;
+    let (sub_axis_f, sub_coord) = chain.subtalar.revolute_axis()?;
+    let (knee_coord, knee_q) = knee_coordinate(chain.knee, opts)?;
+    let coord_value = import_pose_values(
+        &joints,
+        &chain,
+        [&ankle_coord, &sub_coord],
+        (knee_coord.as_ref(), knee_q),
+        &mut report,
+    );
+    let q = |c: &str| coord_value.get(c).copied().unwrap_or(0.0);
+    let pose = body_poses(&chain, &q);
+    let (x_talus, x_calcn) = (pose["talus_r"], pose["calcn_r"]);
+
+    // O: origin at the ankle joint centre (origin of the ankle's parent offset frame), axes
+    // of tibia_r relabelled by C.
+    let c = c_mat();
+    let ankle_centre = chain.ankle.x_pf.t;
+    let to_o = |body: &str, p: &Vector3<f64>| -> Option<Vector3<f64>> {
+        pose.get(body).map(|x| c * (x.apply(p) - ankle_centre))
+    };
+
+    let kinematics = kinematics_spec(
+        (chain.ankle, &ankle_axis_f, &ankle_coord),
+        (chain.subtalar, &sub_axis_f, &sub_coord),
+        &x_talus,
+        &x_calcn,
+        &ankle_centre,
+    );
+    let gravity = gravity_spec(model, &c)?;
     let bodies = bodies_spec(model, &pose, &c, &ankle_centre)?;
 
-    // ---- muscles
-    let foot_coords: Vec<String> = [ankle, subtalar, mtp]
-        .iter()
-        .flat_map(|j| j.coordinates.iter().map(|c| c.0.clone()))
-        .collect();
+    let foot_coords = chain.foot_coordinates();
     let at = PointContext {
         knee_coord: knee_coord.as_ref(),
         knee_q,
@@ -321,46 +261,22 @@ pub fn import_with(xml: &str, opts: &ImportOptions) -> Result<(ModelSpec, Import
     if muscles.is_empty() {
         return Err(err("no muscle crosses the ankle or subtalar joint"));
     }
-
-    // ---- constraints and coordinate-level limits
     report_constraints(model, &foot_coords, &mut report);
-    for (j, coord) in [(ankle, &ankle_coord), (subtalar, &sub_coord)] {
-        report_locked(j, coord, &mut report);
-    }
+    report_locked(chain.ankle, &ankle_coord, &mut report);
+    report_locked(chain.subtalar, &sub_coord, &mut report);
 
     let default = Model::default_model();
-    let ligaments = if opts.with_default_ligaments {
-        report
-            .notes
-            .push("ligaments: the 12 of the default model (sites on gait2392's meshes)".into());
-        default.spec.ligaments.clone()
-    } else {
-        report
-            .notes
-            .push("ligaments: none (the OpenSim model has none)".into());
-        Vec::new()
-    };
-
-    let sources = import_sources(model, &model_name, opts, &default);
+    let ligaments = ligaments_of(opts, &default, &mut report);
     let spec = ModelSpec {
         schema_version: SCHEMA_VERSION,
         name: format!("{model_name}-ankle-right"),
-        description: Some(format!(
-            "Right ankle complex imported from the OpenSim model '{model_name}' \
-             (ankle_core::osim): {} muscles with OpenSim's Thelen2003 curve set{}.",
-            muscles.len(),
-            if opts.with_default_ligaments {
-                ", the default model's 12 ligaments"
-            } else {
-                ", no ligaments"
-            }
-        )),
+        description: Some(description(&model_name, muscles.len(), opts)),
         side: Side::Right,
         knee_angle_deg: Some(sn(
             opts.knee_deg,
             "knee flexion at import (positive = flexion)",
         )),
-        sources,
+        sources: import_sources(model, &model_name, opts, &default),
         kinematics,
         gravity,
         bodies,
@@ -374,6 +290,18 @@ pub fn import_with(xml: &str, opts: &ImportOptions) -> Result<(ModelSpec, Import
     // Validate by compiling.
     Model::from_spec(spec.clone())?;
     Ok((spec, report))
+}
+
+fn description(model_name: &str, n_muscles: usize, opts: &ImportOptions) -> String {
+    format!(
+        "Right ankle complex imported from the OpenSim model '{model_name}' \
+         (ankle_core::osim): {n_muscles} muscles with OpenSim's Thelen2003 curve set{}.",
+        if opts.with_default_ligaments {
+            ", the default model's 12 ligaments"
+        } else {
+            ", no ligaments"
+        }
+    )
 }
 
 /// The imported model's sources: the file (with its credits), Thelen (2003), and the default

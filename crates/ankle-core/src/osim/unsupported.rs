@@ -31,8 +31,8 @@ pub(super) fn report_constraints(model: Node, foot_coords: &[String], report: &m
 
 /// A coordinate locked in the file becomes a free joint: listed in the report.
 pub(super) fn report_locked(j: &Joint, coord: &str, report: &mut ImportReport) {
-    if let Some(cd) = j.coordinates.iter().find(|c| c.0 == coord) {
-        if cd.3 {
+    if let Some(cd) = j.coordinates.iter().find(|c| c.name == coord) {
+        if cd.locked {
             report.unsupported.push(Unsupported {
                 name: coord.to_string(),
                 kind: "Coordinate".into(),
