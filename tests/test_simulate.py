@@ -235,6 +235,32 @@ def test_matches_scipy_radau(model):
     np.testing.assert_allclose(sol.y[:, -1], r.final_state, atol=1e-6)
 
 
+def test_rk23_converges_to_scipy_radau(model):
+    """Bogacki–Shampine against SciPy's Radau at 1e-10: the error falls with the tolerance
+    at about third order and is under 1e-6 rad at 1e-8."""
+    integrate = pytest.importorskip("scipy.integrate")
+    t = np.linspace(0.0, 0.5, 26)
+    exc, mom = inputs(model, t, (2.0, 1.0, 0.0), {"tib_ant": 0.3})
+    x0 = ankle.simulate(model, t[:1], excitation=exc[:1], moment=mom[:1]).final_state
+
+    def f(tt, x):
+        return model.rhs(tt, np.ascontiguousarray(x), exc[0], mom[0])
+
+    sol = integrate.solve_ivp(f, (t[0], t[-1]), x0, method="Radau", rtol=1e-10, atol=1e-12, t_eval=t)
+    assert sol.success
+    errs, rhs = [], []
+    for tol in (1e-4, 1e-6, 1e-8):
+        r = ankle.simulate(
+            model, t, excitation=exc, moment=mom, method="rk23", rtol=tol, atol=tol, initial_state=x0
+        )
+        errs.append(max(np.abs(sol.y[0] - r["qa"]).max(), np.abs(sol.y[1] - r["qs"]).max()))
+        rhs.append(r.stats["rhs_evals"])
+    assert errs[2] < errs[1] < errs[0], errs
+    assert errs[2] < 1e-6, errs
+    # third order: 100× tighter costs about 100^(1/3) = 4.6× the evaluations (not 100^(1/5))
+    assert 2.5 < rhs[2] / rhs[1] < 10.0, rhs
+
+
 def test_rhs(model):
     x0 = ankle.simulate(model, np.array([0.0])).final_state
     dx = model.rhs(0.0, x0)

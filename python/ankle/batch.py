@@ -217,7 +217,7 @@ def _count(n: Optional[int], name: str) -> Optional[int]:
 
 def _method(method: str) -> str:
     if not isinstance(method, str):
-        raise InputError(f"input `method`: must be 'implicit' or 'rk45', got {method!r}")
+        raise InputError(f"input `method`: must be 'implicit', 'rk45' or 'rk23', got {method!r}")
     return method
 
 
@@ -284,7 +284,7 @@ def simulate_batch(
     - ``n``: the number of trajectories when no argument has a trajectory axis.
 
     ``threads``: ``None`` uses every core, ``k`` a local pool of ``k`` threads. ``method``:
-    ``"implicit"`` (Radau IIA) or ``"rk45"``; ``rtol``, ``atol``: tolerances; ``max_steps``:
+    ``"implicit"`` (Radau IIA), ``"rk45"`` or ``"rk23"``; ``rtol``, ``atol``: tolerances; ``max_steps``:
     the integrator's step limit per trajectory. ``progress``: ``True`` writes a progress line
     to stderr, a callable ``f(finished, total)`` is called at the start, every 0.1 s and at the
     end (an exception it raises stops the batch as Ctrl-C does, and is raised). Invalid

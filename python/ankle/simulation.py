@@ -217,7 +217,8 @@ def simulate(
     ``moment``: ``(len(t), 3)`` N·m on the foot (anatomical axes). Both are piecewise linear in
     time. The run starts at rest at joint angles ``q0`` (rad, default neutral), or at the
     angles where moments balance (``equilibrium=True``), or from a full ``initial_state``.
-    ``method``: ``"implicit"`` (Radau IIA order 5) or ``"rk45"`` (Dormand–Prince); ``rtol``,
+    ``method``: ``"implicit"`` (Radau IIA order 5), ``"rk45"`` (Dormand–Prince 5(4)) or
+    ``"rk23"`` (Bogacki–Shampine 3(2), the cheapest at rtol 1e-2 to 1e-4); ``rtol``,
     ``atol``: integrator tolerances. Returns a :class:`SimulationResult` (its docstring lists
     every column and unit: angles rad, rates rad/s, moments N·m, tensions N, lengths m,
     activations 1; ``stats``: solver counts). ``progress``: ``True`` writes a progress line to

@@ -21,7 +21,8 @@ pub struct RunArgs {
     /// moments and tensions out. Inferred from the columns when omitted.
     #[arg(long, value_parser = mode_parser())]
     pub mode: Option<Mode>,
-    /// Integrator: rk45 (alias dopri5) or implicit (alias radau5, for stiff runs).
+    /// Integrator: implicit (alias radau5, for stiff runs), rk45 (alias dopri5) or rk23 (alias
+    /// bs3, the cheapest at loose tolerances, 1e-2 to 1e-4).
     #[arg(long, default_value = "implicit", value_parser = parse_method)]
     pub method: Method,
     /// Relative tolerance of the integrator.

@@ -1,6 +1,6 @@
 //! Work and accuracy of random-excitation runs (each muscle's excitation uniform 0-0.5,
 //! resampled every 10 ms, 1 s from rest) with and without steps ending at the input knots:
-//! `cargo run --release -p ankle-core --example knot_probe [osim] [N] [rk45|implicit]
+//! `cargo run --release -p ankle-core --example knot_probe [osim] [N] [rk45|rk23|implicit]
 //! [stops|free|auto] [rtol ...]`. Per method, tolerance (rtol = atol) and knot policy: median
 //! and largest RHS count, median and largest joint-angle error (largest |Δqa|, |Δqs| on the
 //! 10 ms grid against Radau at 1e-10 with knot stops, degrees), worst/median, failed runs,
@@ -83,10 +83,10 @@ fn main() {
     } else {
         rtols
     };
-    let methods: Vec<Method> = [Method::Rk45, Method::Implicit]
+    let methods: Vec<Method> = [Method::Rk45, Method::Rk23, Method::Implicit]
         .into_iter()
         .filter(|m| {
-            !args.iter().any(|a| a == "rk45" || a == "implicit") || args.contains(&m.to_string())
+            !args.iter().any(|a| a.parse::<Method>().is_ok()) || args.contains(&m.to_string())
         })
         .collect();
     let policies: Vec<KnotStops> = [

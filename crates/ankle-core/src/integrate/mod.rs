@@ -9,13 +9,16 @@
 //! without any smearing of the switch.
 
 pub mod bordered;
+pub mod bs3;
 mod course;
 pub mod dopri5;
+pub mod explicit;
 pub mod linalg;
 mod lu_scalar;
 pub mod radau5;
 
 pub use bordered::Structure;
+pub use bs3::Bs3;
 pub use dopri5::Dopri5;
 pub use linalg::{ComplexLu, Lu, RealLu, Singular};
 pub use radau5::Radau5;
@@ -120,6 +123,8 @@ pub fn stops_at_knots(problem: &Problem<'_>, options: &Options) -> bool {
 pub enum Method {
     /// Explicit Dormand–Prince 5(4) ([`Dopri5`]).
     Rk45,
+    /// Explicit Bogacki–Shampine 3(2) ([`Bs3`]), for loose tolerances.
+    Rk23,
     /// Implicit Radau IIA of order 5 ([`Radau5`]), for stiff systems.
     Implicit,
 }
@@ -129,12 +134,13 @@ impl FromStr for Method {
     fn from_str(s: &str) -> Result<Self> {
         match s.trim().to_ascii_lowercase().as_str() {
             "rk45" | "dopri5" => Ok(Self::Rk45),
+            "rk23" | "bs3" => Ok(Self::Rk23),
             "implicit" | "radau5" => Ok(Self::Implicit),
             other => Err(AnkleError::input(
                 "method",
                 format!(
-                    "unknown integration method `{other}`; expected `rk45` (alias `dopri5`) \
-                     or `implicit` (alias `radau5`)"
+                    "unknown integration method `{other}`; expected `rk45` (alias `dopri5`), \
+                     `rk23` (alias `bs3`) or `implicit` (alias `radau5`)"
                 ),
             )),
         }
@@ -145,6 +151,7 @@ impl fmt::Display for Method {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
             Self::Rk45 => "rk45",
+            Self::Rk23 => "rk23",
             Self::Implicit => "implicit",
         })
     }
@@ -368,6 +375,7 @@ pub fn solve_observing<S: OdeSystem + ?Sized>(
     validate(sys.dim(), problem, options)?;
     match method {
         Method::Rk45 => Dopri5::new(sys.dim()).integrate_observing(sys, problem, options, observe),
+        Method::Rk23 => Bs3::new(sys.dim()).integrate_observing(sys, problem, options, observe),
         Method::Implicit => {
             Radau5::new(sys.dim()).integrate_observing(sys, problem, options, observe)
         }

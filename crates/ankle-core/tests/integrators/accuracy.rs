@@ -9,7 +9,7 @@ fn observed_orders(errs: &[f64]) -> Vec<f64> {
 }
 
 #[test]
-fn fixed_step_orders_are_five() {
+fn fixed_step_orders_are_nominal() {
     for method in METHODS {
         let mut errs = Vec::new();
         for h in [0.5, 0.25, 0.125, 0.0625] {
@@ -29,10 +29,11 @@ fn fixed_step_orders_are_five() {
                 ((out[0][0] - 10f64.cos()).powi(2) + (out[0][1] + 10f64.sin()).powi(2)).sqrt(),
             );
         }
+        let q = nominal_order(method);
         for p in observed_orders(&errs) {
             assert!(
-                (4.5..=6.5).contains(&p),
-                "{method}: observed order {p} from errors {errs:?}"
+                (q - 0.5..=q + 1.5).contains(&p),
+                "{method}: observed order {p} from errors {errs:?} (nominal {q})"
             );
         }
     }
@@ -51,10 +52,11 @@ fn fixed_step_order_forced_problem() {
             let (_, out) = ok(method, &mut Forced, 0.0, &[2.0], &[4.0], &[], &o);
             errs.push((out[0][0] - forced_exact(4.0, 2.0)).abs());
         }
+        let q = nominal_order(method);
         for p in observed_orders(&errs) {
             assert!(
-                (4.5..=6.5).contains(&p),
-                "{method}: observed order {p} from errors {errs:?}"
+                (q - 0.5..=q + 1.5).contains(&p),
+                "{method}: observed order {p} from errors {errs:?} (nominal {q})"
             );
         }
     }

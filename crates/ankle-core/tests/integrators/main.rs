@@ -13,7 +13,15 @@ mod problems;
 
 use problems::*;
 
-const METHODS: [Method; 2] = [Method::Rk45, Method::Implicit];
+const METHODS: [Method; 3] = [Method::Rk45, Method::Rk23, Method::Implicit];
+
+/// The order of a method's propagated solution.
+fn nominal_order(method: Method) -> f64 {
+    match method {
+        Method::Rk23 => 3.0,
+        _ => 5.0,
+    }
+}
 
 /// Runs `solve`, checking the observer contract (order, times, finiteness) on the way.
 fn run<S: OdeSystem>(
