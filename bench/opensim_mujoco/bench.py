@@ -139,7 +139,7 @@ def ours_cases():
     out = {}
     for key in CASES:
         ref = ours_answer(key, ours_case_runner(m, key, "implicit", 1e-10)(), names)
-        for method in ("implicit", "rk45"):
+        for method in ("implicit", "rk45", "rk23"):
             for tol in TOLS:
                 try:
                     wall, r = timed(ours_case_runner(m, key, method, tol))
@@ -187,7 +187,7 @@ def ours_batch(u):
     r_ref = run("implicit", 1e-10)
     ref = angles(r_ref)
     out = {}
-    for method in ("implicit", "rk45"):
+    for method in ("implicit", "rk45", "rk23"):
         for tol in TOLS:
             wall, r = timed(lambda: run(method, tol))
             errs, failed = batch_errors(angles(r), ref, np.asarray(r.status) | np.asarray(r_ref.status))
@@ -558,7 +558,7 @@ def series(result):
     out = {k: {} for k in list(CASES) + ["batch"]}
     ours, mj, os_ = result.get("ours", {}), result.get("mujoco", {}), result.get("opensim", {})
     for key in CASES:
-        for method in ("implicit", "rk45"):
+        for method in ("implicit", "rk45", "rk23"):
             out[key][f"ours {method}"] = [
                 (r["wall_ms"], r["error"], f"{tol:g}") for tol in TOLS
                 if "wall_ms" in (r := ours.get("cases", {}).get(f"{key}/{method}/{tol:g}", {}))]
@@ -569,7 +569,7 @@ def series(result):
         out[key]["OpenSim"] = [
             (r["wall_ms"], r["error"], f"{acc:g}") for acc in OS_ACCS
             if "wall_ms" in (r := os_.get("cases", {}).get(f"{key}/{acc:g}", {}))]
-    for method in ("implicit", "rk45"):
+    for method in ("implicit", "rk45", "rk23"):
         out["batch"][f"ours {method}"] = [
             (r["wall_ms"], r["error"], f"{tol:g}") for tol in TOLS
             if (r := ours.get("batch", {}).get(f"{method}/{tol:g}", {})).get("error") is not None]
@@ -591,7 +591,7 @@ def figure(result, path):
 
     s = series(result)
     fig, axes = plt.subplots(2, 2, figsize=(11, 9))
-    styles = {"ours implicit": ("C0", "o-"), "ours rk45": ("C1", "s-"), "MuJoCo Euler": ("C2", "v--"),
+    styles = {"ours implicit": ("C0", "o-"), "ours rk45": ("C1", "s-"), "ours rk23": ("C6", "P-"), "MuJoCo Euler": ("C2", "v--"),
               "MuJoCo implicitfast": ("C4", "^--"), "MuJoCo RK4": ("C5", "D--"), "OpenSim": ("C3", "x:")}
     titles = {"a": "(a) passive release", "b": "(b) TA 0.5", "c": "(c) driven sweep, 7 s",
               "batch": "random excitation, 1 s (median over trajectories)"}
@@ -661,7 +661,8 @@ def table_md(result):
                 if key == "batch":
                     src = result["ours"]["batch"] if label.startswith("ours") else (
                         result["mujoco"]["batch"] if label.startswith("MuJoCo") else result["opensim"]["batch"])
-                    k = {"ours implicit": f"implicit/{setting}", "ours rk45": f"rk45/{setting}"}.get(label)
+                    k = {"ours implicit": f"implicit/{setting}", "ours rk45": f"rk45/{setting}",
+                         "ours rk23": f"rk23/{setting}"}.get(label)
                     if label.startswith("MuJoCo"):
                         k = f"{label.split()[1]}/{float(setting.split()[0]) / 1e3:g}"
                     if label == "OpenSim":
