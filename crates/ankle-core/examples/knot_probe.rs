@@ -66,6 +66,7 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
+// Long: a measurement script read top to bottom (arguments, runs, the table it prints).
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let osim = args.iter().any(|a| a == "osim");

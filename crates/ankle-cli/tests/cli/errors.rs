@@ -5,6 +5,7 @@ use tempfile::TempDir;
 
 use super::{ankle, batch_dir, example, no_tmp_left, write};
 
+// Long: a table of malformed CSV inputs, each with the location its error must name.
 #[test]
 fn csv_errors_name_file_line_and_column() {
     let tmp = TempDir::new().unwrap();

@@ -378,10 +378,30 @@ pub fn run(model: &Model, knee60: Option<&Model>, cfg: &PassiveConfig) -> Result
     ];
     let stiffness_at_15 = [stiffness_at(model, 15.0)?, stiffness_at(model, -15.0)?];
     let demers = demers_comparison(model)?;
+    let mut checks = riener_edrich_checks(&ankle_sweep, ankle_sweep_knee60.as_ref());
+    stiffness_and_range_checks(&ankle_sweep, stiffness_at_15, ranges_deg, cfg, &mut checks);
+    demers_checks(&demers, &mut checks);
+    Ok(PassiveResult {
+        ankle_sweep,
+        subtalar_sweep,
+        ankle_sweep_knee60,
+        equilibrium_q: eq,
+        ramps,
+        ranges_deg,
+        stiffness_at_15,
+        demers,
+        checks,
+    })
+}
 
+/// Riener & Edrich's passive ankle moment: the RMSE at each knee angle swept.
+fn riener_edrich_checks(
+    ankle_sweep: &MomentAngleCurve,
+    ankle_sweep_knee60: Option<&MomentAngleCurve>,
+) -> Vec<Check> {
     let mut checks = Vec::new();
     let [lo, hi] = RIENER_EDRICH_RANGE_DEG;
-    let (e0, n0) = riener_edrich_rmse(&ankle_sweep);
+    let (e0, n0) = riener_edrich_rmse(ankle_sweep);
     checks.push(Check::absolute(
         "riener_edrich_rmse_knee0",
         e0,
@@ -394,7 +414,7 @@ pub fn run(model: &Model, knee60: Option<&Model>, cfg: &PassiveConfig) -> Result
             ankle_sweep.knee_angle_deg
         ),
     ));
-    if let Some(c) = &ankle_sweep_knee60 {
+    if let Some(c) = ankle_sweep_knee60 {
         let (e, n) = riener_edrich_rmse(c);
         checks.push(Check::absolute(
             "riener_edrich_rmse_knee60",
@@ -409,6 +429,18 @@ pub fn run(model: &Model, knee60: Option<&Model>, cfg: &PassiveConfig) -> Result
             ),
         ));
     }
+    checks
+}
+
+/// The shape of the passive curves: stiffer in dorsiflexion, the ranges' order, the ranges
+/// at the ramp's peak inside the normal maximal ones.
+fn stiffness_and_range_checks(
+    ankle_sweep: &MomentAngleCurve,
+    stiffness_at_15: [f64; 2],
+    ranges_deg: [f64; 4],
+    cfg: &PassiveConfig,
+    checks: &mut Vec<Check>,
+) {
     let h = 1.0;
     let re_k = |d: f64| {
         -(riener_edrich_dorsiflexing_moment(d + h, ankle_sweep.knee_angle_deg)
@@ -467,6 +499,10 @@ pub fn run(model: &Model, knee60: Option<&Model>, cfg: &PassiveConfig) -> Result
             ),
         ));
     }
+}
+
+/// DeMers et al.'s subtalar bushing against the ligament-only torque.
+fn demers_checks(demers: &DemersComparison, checks: &mut Vec<Check>) {
     for (k, dir) in ["inversion", "eversion"].iter().enumerate() {
         checks.push(Check::order_of_magnitude(
             &format!("demers_ligament_torque_{dir}_20deg"),
@@ -500,17 +536,6 @@ pub fn run(model: &Model, knee60: Option<&Model>, cfg: &PassiveConfig) -> Result
             demers.demers_mx[1] / demers.demers_mx[0]
         ),
     ));
-    Ok(PassiveResult {
-        ankle_sweep,
-        subtalar_sweep,
-        ankle_sweep_knee60,
-        equilibrium_q: eq,
-        ramps,
-        ranges_deg,
-        stiffness_at_15,
-        demers,
-        checks,
-    })
 }
 
 /// The moment (N·m) about `ramp.axis` at which the ramp first reaches `angle_deg` along it

@@ -102,7 +102,24 @@ pub fn run(model: &Model, cfg: &SupinationConfig) -> Result<SupinationResult> {
         .iter()
         .map(|n| col(&format!("{n}.force")))
         .collect();
+    let checks = supination_checks(model, &ligament_names, &forces);
+    Ok(SupinationResult {
+        euler: (0..r.n_times).map(|k| [ex[k], ey[k], ez[k]]).collect(),
+        required_moment: (0..r.n_times).map(|k| [mx[k], my[k], mz[k]]).collect(),
+        qa: col("qa"),
+        qs: col("qs"),
+        time,
+        target_euler: target,
+        ik_residual,
+        reached_target,
+        ligament_names,
+        forces,
+        checks,
+    })
+}
 
+/// Lateral over medial load, no ligament at its cap, the lateral ones taut at the end.
+fn supination_checks(model: &Model, ligament_names: &[String], forces: &[Vec<f64>]) -> Vec<Check> {
     let peak = |names: &[&str]| -> f64 {
         names
             .iter()
@@ -160,17 +177,5 @@ pub fn run(model: &Model, cfg: &SupinationConfig) -> Result<SupinationResult> {
             format!("{name} tension at the end of the supination (held pose) must exceed 1 N."),
         ));
     }
-    Ok(SupinationResult {
-        euler: (0..r.n_times).map(|k| [ex[k], ey[k], ez[k]]).collect(),
-        required_moment: (0..r.n_times).map(|k| [mx[k], my[k], mz[k]]).collect(),
-        qa: col("qa"),
-        qs: col("qs"),
-        time,
-        target_euler: target,
-        ik_residual,
-        reached_target,
-        ligament_names,
-        forces,
-        checks,
-    })
+    checks
 }

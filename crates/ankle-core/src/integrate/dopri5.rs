@@ -154,7 +154,6 @@ impl Pair for Dp54 {
         all_finite(k7)
     }
 
-
     fn error_norm(&self, c: &Common, h: f64, rtol: f64) -> f64 {
         let n = c.n;
         let mut err = 0.0;

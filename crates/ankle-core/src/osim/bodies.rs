@@ -20,6 +20,38 @@ fn parse_body(b: Node) -> Result<BodyIn> {
     })
 }
 
+/// One rigid body of bodies welded together: total mass, centre of mass, and inertia about it
+/// (parallel axes).
+fn combined(
+    parts: &[(&str, f64, Vector3<f64>, Matrix3<f64>)],
+) -> Result<(f64, Vector3<f64>, Matrix3<f64>)> {
+    let m: f64 = parts.iter().map(|p| p.1).sum();
+    if m <= 0.0 {
+        return Err(err(
+            "bodies calcn_r and toes_r: <mass> sums to 0 (the foot has no mass)",
+        ));
+    }
+    let com = parts.iter().map(|p| p.2 * p.1).sum::<Vector3<f64>>() / m;
+    let mut inertia = Matrix3::zeros();
+    for (_, mi, ci, i) in parts {
+        let d = ci - com;
+        inertia += i + (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * *mi;
+    }
+    Ok((m, com, inertia))
+}
+
+/// An inertia matrix as the model file's [Ixx, Iyy, Izz, Ixy, Ixz, Iyz].
+fn i6(i: &Matrix3<f64>) -> [f64; 6] {
+    [
+        r12(i[(0, 0)]),
+        r12(i[(1, 1)]),
+        r12(i[(2, 2)]),
+        r12(i[(0, 1)]),
+        r12(i[(0, 2)]),
+        r12(i[(1, 2)]),
+    ]
+}
+
 /// Talus and foot in `O` at the neutral pose: masses, centres of mass and inertias (the toes'
 /// added to the calcaneus' by the parallel-axis theorem).
 pub(super) fn bodies_spec(
@@ -62,28 +94,7 @@ pub(super) fn bodies_spec(
             return Err(err(format!("body {n}: <mass> {m} is negative")));
         }
     }
-    let m_foot: f64 = parts.iter().map(|p| p.1).sum();
-    if m_foot <= 0.0 {
-        return Err(err(
-            "bodies calcn_r and toes_r: <mass> sums to 0 (the foot has no mass)",
-        ));
-    }
-    let com_foot = parts.iter().map(|p| p.2 * p.1).sum::<Vector3<f64>>() / m_foot;
-    let mut i_foot = Matrix3::zeros();
-    for (_, m, com, i) in &parts {
-        let d = com - com_foot;
-        i_foot += i + (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * *m;
-    }
-    let i6 = |i: &Matrix3<f64>| {
-        [
-            r12(i[(0, 0)]),
-            r12(i[(1, 1)]),
-            r12(i[(2, 2)]),
-            r12(i[(0, 1)]),
-            r12(i[(0, 2)]),
-            r12(i[(1, 2)]),
-        ]
-    };
+    let (m_foot, com_foot, i_foot) = combined(&parts)?;
     Ok(BodiesSpec {
         talus: BodySpec {
             mass: sn(talus_b.mass, "talus_r mass"),

@@ -133,8 +133,23 @@ pub(super) fn parse_joint(j: Node) -> Result<Joint> {
     };
     let (parent_body, x_pf) = resolve(text(j, "socket_parent_frame").unwrap_or(""));
     let (child_body, x_bm) = resolve(text(j, "socket_child_frame").unwrap_or(""));
-    let mut rotations = Vec::new();
-    let mut translations = Vec::new();
+    let coordinates = parse_coordinates(j, &name)?;
+    let (rotations, translations) = transform_axes(j, &name, &class, &coordinates)?;
+    Ok(Joint {
+        name,
+        class,
+        parent_body,
+        child_body,
+        x_pf,
+        x_bm,
+        rotations,
+        translations,
+        coordinates,
+    })
+}
+
+/// A joint's `<coordinates>` (unbounded where the file gives no range).
+fn parse_coordinates(j: Node, name: &str) -> Result<Vec<Coordinate>> {
     let mut coordinates = Vec::new();
     if let Some(cs) = child(j, "coordinates") {
         for c in cs.children().filter(|c| c.is_element()) {
@@ -149,7 +164,20 @@ pub(super) fn parse_joint(j: Node) -> Result<Joint> {
             });
         }
     }
-    match class.as_str() {
+    Ok(coordinates)
+}
+
+/// The rotation and translation axes of a CustomJoint's SpatialTransform, a PinJoint's one
+/// rotation about z, or none for a WeldJoint.
+fn transform_axes(
+    j: Node,
+    name: &str,
+    class: &str,
+    coordinates: &[Coordinate],
+) -> Result<(Vec<TransformAxis>, Vec<TransformAxis>)> {
+    let mut rotations = Vec::new();
+    let mut translations = Vec::new();
+    match class {
         "CustomJoint" => {
             let st = child(j, "SpatialTransform")
                 .ok_or_else(|| err(format!("CustomJoint {name}: no SpatialTransform")))?;
@@ -197,15 +225,5 @@ pub(super) fn parse_joint(j: Node) -> Result<Joint> {
             )))
         }
     }
-    Ok(Joint {
-        name,
-        class,
-        parent_body,
-        child_body,
-        x_pf,
-        x_bm,
-        rotations,
-        translations,
-        coordinates,
-    })
+    Ok((rotations, translations))
 }

@@ -24,6 +24,8 @@ pub(super) fn prop(
     }
 }
 
+// Long: one property read per field of the muscle spec, each with its OpenSim default and
+// source text, in the spec's field order.
 pub(super) fn muscle_spec(
     f: Node,
     class: &str,
@@ -177,65 +179,12 @@ pub(super) fn path_point(
     let mut note = String::new();
     match kind {
         "PathPoint" => {}
-        "ConditionalPathPoint" => {
-            let cname = last(text(p, "socket_coordinate").unwrap_or("")).to_string();
-            let r = range_of(p)
-                .map_err(|e| err(format!("{fname}: {}", message_of(e))))?
-                .ok_or_else(|| err(format!("{fname}: {kind} {pname}: missing <range>")))?;
-            let v = (at.q)(&cname);
-            if Some(&cname) != at.knee_coord {
-                report.unsupported.push(Unsupported {
-                    name: format!("{fname}/{pname}"),
-                    kind: kind.into(),
-                    why: format!(
-                        "conditional on {cname}, not the knee: evaluated once at \
-                         {cname} = {v} rad"
-                    ),
-                });
-            }
-            if !(r[0] <= v && v <= r[1]) {
-                report.notes.push(format!(
-                    "{fname}/{pname}: conditional point left out: {cname} = {v} rad at the \
-                     import pose is outside its range [{}, {}] rad",
-                    r[0], r[1]
-                ));
-                return Ok(None);
-            }
-            note = format!(
-                " (conditional point, active for {cname} in [{}, {}] rad)",
-                r[0], r[1]
-            );
-        }
+        "ConditionalPathPoint" => match conditional_point(p, fname, at, report)? {
+            Some(n) => note = n,
+            None => return Ok(None),
+        },
         "MovingPathPoint" => {
-            let mut coords = Vec::new();
-            for (k, tag) in ["x_location", "y_location", "z_location"]
-                .iter()
-                .enumerate()
-            {
-                if let Some(fnode) =
-                    child(p, tag).and_then(|n| n.children().find(|c| c.is_element()))
-                {
-                    let func = parse_func(fnode)?;
-                    let cn = last(text(p, &format!("socket_{tag}_coordinate")).unwrap_or(""))
-                        .to_string();
-                    loc[k] = func.eval((at.q)(&cn));
-                    coords.push(cn);
-                }
-            }
-            let off_knee: Vec<&String> = coords
-                .iter()
-                .filter(|c| Some(*c) != at.knee_coord)
-                .collect();
-            if !off_knee.is_empty() {
-                report.unsupported.push(Unsupported {
-                    name: format!("{fname}/{pname}"),
-                    kind: kind.into(),
-                    why: format!(
-                        "moves with {off_knee:?}, which this model does not have as a \
-                         path coordinate: fixed at its position for the import pose"
-                    ),
-                });
-            }
+            moving_point(p, fname, at, &mut loc, report)?;
             note = " (moving point evaluated at the import pose)".into();
         }
         other => {
@@ -261,8 +210,87 @@ pub(super) fn path_point(
     }))
 }
 
+/// A ConditionalPathPoint: the note for its spec, or `None` when it is inactive at the import
+/// pose (noted in the report); conditional on another coordinate than the knee: reported.
+fn conditional_point(
+    p: Node,
+    fname: &str,
+    at: &PointContext,
+    report: &mut ImportReport,
+) -> Result<Option<String>> {
+    let (kind, pname) = (p.tag_name().name(), name_of(p));
+    let cname = last(text(p, "socket_coordinate").unwrap_or("")).to_string();
+    let r = range_of(p)
+        .map_err(|e| err(format!("{fname}: {}", message_of(e))))?
+        .ok_or_else(|| err(format!("{fname}: {kind} {pname}: missing <range>")))?;
+    let v = (at.q)(&cname);
+    if Some(&cname) != at.knee_coord {
+        report.unsupported.push(Unsupported {
+            name: format!("{fname}/{pname}"),
+            kind: kind.into(),
+            why: format!(
+                "conditional on {cname}, not the knee: evaluated once at \
+                 {cname} = {v} rad"
+            ),
+        });
+    }
+    if !(r[0] <= v && v <= r[1]) {
+        report.notes.push(format!(
+            "{fname}/{pname}: conditional point left out: {cname} = {v} rad at the \
+             import pose is outside its range [{}, {}] rad",
+            r[0], r[1]
+        ));
+        return Ok(None);
+    }
+    Ok(Some(format!(
+        " (conditional point, active for {cname} in [{}, {}] rad)",
+        r[0], r[1]
+    )))
+}
+
+/// A MovingPathPoint's location at the import pose into `loc`; moving with other
+/// coordinates than the knee: reported.
+fn moving_point(
+    p: Node,
+    fname: &str,
+    at: &PointContext,
+    loc: &mut Vector3<f64>,
+    report: &mut ImportReport,
+) -> Result<()> {
+    let (kind, pname) = (p.tag_name().name(), name_of(p));
+    let mut coords = Vec::new();
+    for (k, tag) in ["x_location", "y_location", "z_location"]
+        .iter()
+        .enumerate()
+    {
+        if let Some(fnode) = child(p, tag).and_then(|n| n.children().find(|c| c.is_element())) {
+            let func = parse_func(fnode)?;
+            let cn = last(text(p, &format!("socket_{tag}_coordinate")).unwrap_or("")).to_string();
+            loc[k] = func.eval((at.q)(&cn));
+            coords.push(cn);
+        }
+    }
+    let off_knee: Vec<&String> = coords
+        .iter()
+        .filter(|c| Some(*c) != at.knee_coord)
+        .collect();
+    if !off_knee.is_empty() {
+        report.unsupported.push(Unsupported {
+            name: format!("{fname}/{pname}"),
+            kind: kind.into(),
+            why: format!(
+                "moves with {off_knee:?}, which this model does not have as a \
+                 path coordinate: fixed at its position for the import pose"
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Every muscle of the file's ForceSet that crosses the ankle or subtalar joint, its path in
 /// `O` at the import pose (`at`); what is left out, and why, goes into the report.
+// Long: one pass over the ForceSet that sorts each force into imported, not crossing,
+// or unsupported, with the report's reason written where the decision is made.
 pub(super) fn import_muscles(
     model: Node,
     foot_coords: &[String],
