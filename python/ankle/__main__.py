@@ -27,7 +27,7 @@ def _reproduce(argv: List[str]) -> int:
     p.add_argument("--model", default=None, help="model file (default: the embedded model)")
     p.add_argument("--left", action="store_true", help="use the mirror image (left foot)")
     p.add_argument("--trial", default=None, help="robot trial CSV for experiment 4")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
     a = p.parse_args(argv)
     try:
         _ankle._reproduce(a.out, a.model, a.left, a.trial, a.quiet)
@@ -45,7 +45,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     if exe is None:
         print(
             "usage: python -m ankle reproduce [--out DIR]\n"
-            "Other commands need the `ankle` binary: cargo install --path crates/ankle-cli",
+            "Other commands need the `ankle` binary: cargo install --locked --path crates/ankle-cli",
             file=sys.stderr,
         )
         return 2

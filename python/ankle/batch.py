@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _ankle
 from .errors import InputError
 from .progress import Progress, watch
-from .simulation import Excitation, SimulationResult, _excitation, _real_array
+from .simulation import Excitation, SimulationResult, _excitation, _gravity, _real_array
 
 __all__ = [
     "BatchResult",
@@ -265,6 +265,7 @@ def simulate_batch(
     atol: float = 1e-8,
     max_steps: Optional[int] = None,
     progress: Progress = None,
+    gravity: bool = True,
 ) -> BatchResult:
     """Forward simulations of ``N`` trajectories over the same times ``t`` (s), in parallel.
 
@@ -273,7 +274,9 @@ def simulate_batch(
     without it, one value is shared by every trajectory:
 
     - ``excitation``: ``(N, T, n_muscles)`` or ``(T, n_muscles)``, in [0, 1], or by muscle name,
-      ``{"tib_ant": a}`` with ``a`` a number, ``(T,)`` or ``(N, T)`` (the others at 0);
+      ``{"tib_ant": a}`` with ``a`` a number, ``(T,)`` (a time course), ``(N,)`` or ``(N, 1)``
+      (one constant level per trajectory; when N = T a 1-d array reads as a time course, so
+      give ``(N, 1)``) or ``(N, T)`` (the others at 0);
     - ``moment``: ``(N, T, 3)`` or ``(T, 3)``, N·m on the foot (anatomical axes);
     - ``q0``: ``(N, 2)`` or ``(2,)``, initial joint angles (rad; at rest, default neutral);
     - ``variants``: ``{parameter path: factors (N,) or a number}`` scaling model parameters per
@@ -283,6 +286,7 @@ def simulate_batch(
       (``"ligaments.*.elastic_a"``, ``"muscles.*_gas.max_isometric_force"``);
     - ``n``: the number of trajectories when no argument has a trajectory axis.
 
+    ``gravity=False`` runs every trajectory with gravity off (as :func:`ankle.simulate`).
     ``threads``: ``None`` uses every core, ``k`` a local pool of ``k`` threads. ``method``:
     ``"implicit"`` (Radau IIA) or ``"rk45"``; ``rtol``, ``atol``: tolerances; ``max_steps``:
     the integrator's step limit per trajectory. ``progress``: ``True`` writes a progress line
@@ -300,6 +304,7 @@ def simulate_batch(
     ((3, 51), [0, 0, 0])
     """
     tt = _times(t)
+    model = _gravity(model, gravity)
     with watch(progress, "simulate_batch", "trajectories") as cb:
         d = _ankle._simulate_batch(
             model,
@@ -335,13 +340,15 @@ def prescribe_batch(
     atol: float = 1e-8,
     max_steps: Optional[int] = None,
     progress: Progress = None,
+    gravity: bool = True,
 ) -> BatchResult:
     """Prescribed motions of ``N`` trajectories over the same times ``t`` (s), in parallel.
 
     Give joint angles ``qa`` and ``qs`` (rad), each ``(N, T)`` or ``(T,)``, or foot Euler angles
     ``euler`` ``(N, T, 3)`` or ``(T, 3)`` (rad, XYZ anatomical; inverse kinematics point by
     point, as :func:`ankle.prescribe`). ``excitation``, ``variants``, ``n``, ``threads``,
-    ``method``, ``rtol``, ``atol``, ``max_steps``, ``progress`` as in :func:`simulate_batch`.
+    ``method``, ``rtol``, ``atol``, ``max_steps``, ``progress``, ``gravity`` as in
+    :func:`simulate_batch`.
     The columns add the required joint torques and moments (``required_torque_*``,
     ``required_moment_*``, N·m).
     Each trajectory equals :func:`ankle.prescribe` on the same inputs bit for bit.
@@ -357,6 +364,7 @@ def prescribe_batch(
     if euler is None and (qa is None or qs is None):
         raise InputError("input `qa, qs`: give qa and qs (rad) or euler")
     tt = _times(t)
+    model = _gravity(model, gravity)
     with watch(progress, "prescribe_batch", "trajectories") as cb:
         d = _ankle._prescribe_batch(
             model,

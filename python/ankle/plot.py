@@ -1,5 +1,6 @@
-"""Plotting helpers (optional extra: ``pip install ankle[plot]``; matplotlib is imported on the
-first call, not with :mod:`ankle`).
+"""Plotting helpers (optional extra: ``pip install ".[plot]"`` from the repository root;
+matplotlib is imported on the first call, not with :mod:`ankle`, and a missing matplotlib is an
+``ImportError`` naming the extra).
 
 Each function takes a :class:`ankle.SimulationResult` or a :class:`ankle.BatchResult` (then
 one line per trajectory, or the ones listed in ``trajectories``), draws on ``ax`` (a new
@@ -30,12 +31,32 @@ _AXES = {"x": "dorsiflexion+", "y": "inversion+", "z": "adduction+"}
 _EULER_LABELS = {"x": "X (dorsiflexion +)", "y": "Y (inversion +)", "z": "Z (adduction +)"}
 
 
+#: Twelve distinct colours (the default model has 12 ligaments and 12 muscles): matplotlib's
+#: ten "tab" colours, black and light orange, as the figures of ``ankle reproduce``.
+PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b",
+           "#e377c2", "#7f7f7f", "#bcbd22", "#17becf", "#000000", "#ffbb78")
+
+_NO_MATPLOTLIB = (
+    'ankle.plot needs matplotlib, which is not installed: pip install ".[plot]" from the '
+    "repository root (the package's `plot` extra), or pip install matplotlib"
+)
+
+
+def _pyplot() -> Any:
+    """``matplotlib.pyplot``, or an ImportError saying which extra installs it."""
+    try:
+        import matplotlib.pyplot as plt
+    except ModuleNotFoundError as e:
+        if e.name is not None and e.name.split(".")[0] != "matplotlib":
+            raise
+        raise ModuleNotFoundError(_NO_MATPLOTLIB, name="matplotlib") from None
+    return plt
+
+
 def _axes(ax: Any) -> Any:
     if ax is not None:
         return ax
-    import matplotlib.pyplot as plt
-
-    _fig, new = plt.subplots()
+    _fig, new = _pyplot().subplots()
     return new
 
 
@@ -63,7 +84,7 @@ def _plot_columns(
     ax = _axes(ax)
     batch = isinstance(result, BatchResult)
     for k, (col, label) in enumerate(columns):
-        color = f"C{k % 10}"
+        color = PALETTE[k % len(PALETTE)]
         for j, (i, t, v) in enumerate(_series(result, col, trajectories)):
             ax.plot(t, v * scale, color=color, lw=1.0 if batch else 1.5,
                     alpha=0.5 if batch else 1.0, label=label if j == 0 else None)

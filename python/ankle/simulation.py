@@ -20,7 +20,9 @@ __all__ = ["SimulationResult", "simulate", "prescribe", "Excitation"]
 
 #: Excitations as an array ``(T, n_muscles)`` (batches: ``(N, T, n_muscles)``), or by muscle
 #: name: ``{"tib_ant": 0.5, "soleus": ramp}`` with a number or a ``(T,)`` array per muscle
-#: (batches also ``(N, T)``); the muscles not named stay at 0.
+#: (batches also ``(N, T)``, and ``(N,)`` or ``(N, 1)``: one constant level per trajectory; a
+#: 1-d array as long as ``t`` is read as a time course, so when N = T give ``(N, 1)``); the
+#: muscles not named stay at 0.
 Excitation = Union[ArrayLike, Mapping[str, ArrayLike]]
 
 
@@ -53,7 +55,8 @@ class SimulationResult(_Columns):
 
     - ``time``: s
     - ``qa``, ``qs`` (ankle and subtalar joint angles), ``euler_x/y/z`` (foot XYZ Euler
-      angles): rad
+      angles): rad; the same again in degrees: ``qa_deg``, ``qs_deg``, ``euler_x_deg``,
+      ``euler_y_deg``, ``euler_z_deg`` (the columns of ``ankle simulate``'s result files)
     - ``qa_dot``, ``qs_dot``: rad/s
     - ``element_torque_ankle``, ``element_torque_subtalar`` (net joint torque of ligaments and
       muscles): N·m
@@ -163,8 +166,18 @@ def _excitation(
             raise InputError(f"input `{label}`: unknown muscle {key!r} (the model has {listed})")
         a = _real_array(value, label)
         assert a is not None
-        if a.ndim > (2 if batch else 1) or (a.ndim > 0 and a.shape[-1] != n_times):
-            want = "a number, (T,) or (N, T)" if batch else "a number or (T,)"
+        # A batch's (N,) (N != T) or (N, 1): one level per trajectory, held over time.
+        per_trajectory = batch and (
+            (a.ndim == 1 and a.shape[0] != n_times) or (a.ndim == 2 and a.shape[1] == 1 != n_times)
+        )
+        if not per_trajectory and (
+            a.ndim > (2 if batch else 1) or (a.ndim > 0 and a.shape[-1] != n_times)
+        ):
+            want = (
+                "a number, (T,) over time, (N,) or (N, 1) one level per trajectory, or (N, T)"
+                if batch
+                else "a number or (T,) (for one level per trajectory use ankle.simulate_batch)"
+            )
             got = f"has shape {a.shape}, expected {want} with T = {n_times}"
             raise InputError(f"input `{label}`: {got}")
         bad = ~np.isfinite(a) | (a < 0.0) | (a > 1.0)
@@ -172,6 +185,8 @@ def _excitation(
             idx = np.unravel_index(int(np.flatnonzero(bad.ravel())[0]), a.shape)
             where = "".join(f"[{int(i)}]" for i in idx)
             raise InputError(f"input `{label}{where}`: must be in [0, 1] (got {a[idx]})")
+        if per_trajectory:
+            a = np.broadcast_to(a.reshape(-1, 1), (a.shape[0], n_times))
         columns[names.index(key)] = a
     try:
         lead = np.broadcast_shapes(*(a.shape[:-1] for a in columns.values() if a.ndim))
@@ -183,6 +198,13 @@ def _excitation(
     for j, a in columns.items():
         out[..., j] = a
     return out
+
+
+def _gravity(model: _ankle.Model, gravity: bool) -> _ankle.Model:
+    """``model``, or a copy with gravity off for ``gravity=False``."""
+    if not isinstance(gravity, (bool, np.bool_)):
+        raise InputError(f"input `gravity`: must be True or False, got {gravity!r}")
+    return model if gravity else model.without_gravity()
 
 
 def _vec(x: Optional[Sequence[float]], name: str, n: Optional[int] = None) -> Optional[List[float]]:
@@ -209,6 +231,7 @@ def simulate(
     q0: Optional[Sequence[float]] = None,
     equilibrium: bool = False,
     progress: Progress = None,
+    gravity: bool = True,
 ) -> SimulationResult:
     """Forward simulation from ``t[0]`` to ``t[-1]``, reporting at every ``t``.
 
@@ -224,7 +247,10 @@ def simulate(
     stderr, a callable ``f(written, total)`` gets the output times written so far, at the start,
     every 0.1 s and at the end (an exception it raises stops the run as Ctrl-C does, and is
     raised). Ctrl-C stops the run at its next step and raises ``KeyboardInterrupt``. For many
-    trajectories at once use :func:`ankle.simulate_batch`.
+    trajectories at once use :func:`ankle.simulate_batch`. ``gravity=False`` runs the model with
+    gravity off (:meth:`ankle.Model.without_gravity`: the tissues alone, the foot's weight
+    supported). The result's columns are those of ``ankle simulate``'s result files, the
+    angles also in degrees (``euler_x_deg``, ...).
 
     >>> m = ankle.Model.default()
     >>> r = ankle.simulate(m, np.linspace(0, 1, 101), moment=np.tile([5.0, 0, 0], (101, 1)))
@@ -232,6 +258,7 @@ def simulate(
     True
     """
     tt = _times(t)
+    model = _gravity(model, gravity)
     exc = _f64(_excitation(model, excitation, tt.size), 2, "excitation")
     mom = _f64(moment, 2, "moment")
     x0, q = _vec(initial_state, "initial_state"), _vec(q0, "q0", 2)
@@ -253,11 +280,12 @@ def prescribe(
     rtol: float = 1e-6,
     atol: float = 1e-8,
     progress: Progress = None,
+    gravity: bool = True,
 ) -> SimulationResult:
     """Prescribed motion: joint angles ``qa, qs`` (rad) or foot ``euler`` angles ``(len(t), 3)``
     (rad, through inverse kinematics) over ``t``; returns every element's tension and the
-    moments the motion requires (``required_moment_*``, ``required_torque_*``). ``progress``
-    and Ctrl-C as in :func:`simulate`.
+    moments the motion requires (``required_moment_*``, ``required_torque_*``). ``progress``,
+    ``gravity`` and Ctrl-C as in :func:`simulate`.
 
     >>> m = ankle.Model.default(); t = np.linspace(0, 1, 51)
     >>> r = ankle.prescribe(m, t, qa=0.2 * t, qs=0.0 * t)
@@ -265,6 +293,7 @@ def prescribe(
     True
     """
     tt = _times(t)
+    model = _gravity(model, gravity)
     if euler is not None:
         if qa is not None or qs is not None:
             raise InputError("input `euler`: give either qa and qs or euler, not both")

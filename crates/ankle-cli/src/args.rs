@@ -33,13 +33,25 @@ pub struct RunArgs {
     /// Largest number of integrator steps per trajectory (bounds a run that stalls).
     #[arg(long, value_name = "N", default_value_t = 1_000_000)]
     pub max_steps: usize,
-    /// Output every DT seconds from the first input time to the last (default: at the
-    /// input's own times).
-    #[arg(long, value_name = "DT", conflicts_with = "t_out")]
+    /// Output every DT seconds from the first input time to the last (default: forward runs
+    /// every 0.001 s, prescribed runs at the input's own times).
+    #[arg(long, value_name = "DT", conflicts_with_all = ["t_out", "input_times"])]
     pub dt: Option<f64>,
-    /// Output at these times, in seconds, comma-separated (default: the input's times).
-    #[arg(long, value_name = "T1,T2,...", allow_hyphen_values = true)]
+    /// Output at these times, in seconds, comma-separated.
+    #[arg(
+        long,
+        value_name = "T1,T2,...",
+        allow_hyphen_values = true,
+        conflicts_with = "input_times"
+    )]
     pub t_out: Option<String>,
+    /// Output at the input file's own sample times (the default of prescribed runs).
+    #[arg(long)]
+    pub input_times: bool,
+    /// Switch gravity off (the model's gravity vector set to zero): the tissues alone, the
+    /// foot's weight supported.
+    #[arg(long)]
+    pub no_gravity: bool,
     /// Forward mode: start at rest with the joints at these angles (degrees, ankle then
     /// subtalar; default 0,0). Write negative values as --q0-deg=-5,3.
     #[arg(
@@ -127,6 +139,15 @@ pub fn check_tolerances(rtol: f64, atol: f64, max_steps: usize) -> Result<(), St
 }
 
 impl RunArgs {
+    /// The model these flags run: `model` itself, or with gravity off (`--no-gravity`).
+    pub fn model(&self, model: ankle_core::Model) -> ankle_core::Model {
+        if self.no_gravity {
+            model.without_gravity()
+        } else {
+            model
+        }
+    }
+
     /// The job options these flags give; an `Err` is a usage error.
     pub fn job_options(&self, format: Format) -> Result<JobOptions, String> {
         check_tolerances(self.rtol, self.atol, self.max_steps)?;
@@ -143,7 +164,8 @@ impl RunArgs {
                 }
                 TimeSpec::List(v)
             }
-            (None, None) => TimeSpec::Input,
+            (None, None) if self.input_times => TimeSpec::Input,
+            (None, None) => TimeSpec::Default,
         };
         let initial = if let Some(q) = &self.q0_deg {
             InitSpec::Q0Deg(parse_q0(q)?)

@@ -175,7 +175,7 @@ fn check_writes(args: &BatchArgs, planned: &[Planned], summary: &Path) -> Result
 
 pub fn run(args: &BatchArgs) -> ExitCode {
     let model = match args.model.load() {
-        Ok(m) => m,
+        Ok(m) => args.run.model(m),
         Err(e) => return usage(e),
     };
     let base = match args.run.job_options(Format::Csv) {

@@ -38,7 +38,10 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Inspect or check model files.
-    #[command(subcommand)]
+    #[command(
+        subcommand,
+        after_help = "Examples:\n  ankle model show\n  ankle model export -o my_model.json\n  ankle model validate my_model.json\n  ankle model import-osim data/sources/gait2392_thelen2003muscle.osim -o gait2392.json"
+    )]
     Model(ModelCommand),
     /// Foot pose, Euler angles and element geometry at given joint angles.
     #[command(after_help = "Example:\n  ankle kinematics --qa 10 --qs -5 --model my_model.json")]
@@ -75,7 +78,7 @@ enum Command {
         #[arg(long)]
         trial: Option<PathBuf>,
         /// Do not print progress to stderr.
-        #[arg(long)]
+        #[arg(short, long)]
         quiet: bool,
     },
 }
@@ -83,6 +86,7 @@ enum Command {
 const SIMULATE_HELP: &str = "\
 Examples:
   ankle simulate data/examples/cli/moment_step.csv -o step.csv
+  ankle simulate data/examples/cli/moment_step.csv --no-gravity --input-times -o step.csv
   ankle simulate data/examples/cli/excitation.csv --method rk45 --dt 0.01 --format sto
   ankle simulate data/examples/cli/euler_motion.csv --summary step.json
   ankle simulate walk.mot --ignore-unknown --q0-deg=-5,0 -o walk.sto
@@ -90,7 +94,9 @@ Examples:
 Input columns: time; <muscle> or <muscle>.excitation (tib_ant, soleus, ... also OpenSim
 tib_ant_r); moment_x, moment_y, moment_z (N m); qa, qs (rad) or qa_deg, qs_deg; euler_x/y/z
 (rad) or euler_x_deg/...; ankle_angle_r, subtalar_angle_r (.mot, inDegrees). Results are SI
-with qa, qs and euler_* repeated in degrees (*_deg). Exit codes: 0 ok, 1 failed, 2 usage.";
+with qa, qs and euler_* repeated in degrees (*_deg). Output times: forward runs every 1 ms
+(--dt to change, --input-times for the input's rows), prescribed runs at the input's times.
+Exit codes: 0 ok, 1 failed, 2 usage.";
 
 const BATCH_HELP: &str = "\
 Examples:
@@ -146,6 +152,9 @@ enum ModelCommand {
         /// Where to write the model file.
         #[arg(short, long)]
         output: PathBuf,
+        /// Print every import note (default: one line per kind of note, with a count).
+        #[arg(long)]
+        all_notes: bool,
     },
 }
 
@@ -177,7 +186,14 @@ fn main() -> ExitCode {
             knee_deg,
             with_default_ligaments,
             output,
-        }) => model_cmd::import_osim(&file, knee_deg, with_default_ligaments, &output),
+            all_notes,
+        }) => model_cmd::import_osim(
+            &file,
+            knee_deg,
+            with_default_ligaments,
+            &output,
+            &model_cmd::ImportOutput { all_notes },
+        ),
         Command::Model(ModelCommand::Export { output, model }) => {
             model_cmd::export(&model, &output)
         }

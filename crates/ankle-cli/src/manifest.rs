@@ -282,7 +282,11 @@ fn apply_row(
                     .parse::<usize>()
                     .map_err(|_| at(format!("max_steps must be a whole number, got \"{f}\"")))?
             }
-            "dt" => opts.times = crate::run::TimeSpec::Dt(check_dt(num()?).map_err(at)?),
+            "dt" if f.eq_ignore_ascii_case("input") => opts.times = crate::run::TimeSpec::Input,
+            "dt" => {
+                let dt = parse_num(f).map_err(|e| at(format!("{e} (dt: a step in s, or `input`)")));
+                opts.times = crate::run::TimeSpec::Dt(check_dt(dt?).map_err(at)?)
+            }
             "qa0_deg" => q0[0] = Some(num()?),
             "qs0_deg" => q0[1] = Some(num()?),
             "equilibrium" => match f.to_ascii_lowercase().as_str() {

@@ -193,11 +193,32 @@ pub fn export(args: &ModelArgs, output: &Path) -> Result<(), AnkleError> {
     Ok(())
 }
 
+/// Notes that differ only in the element they name (`tib_ant_r: tag absent, …`), grouped:
+/// (what they say with the name left out, every note of the group), in first-seen order.
+pub fn group_notes(notes: &[String]) -> Vec<(String, Vec<&String>)> {
+    let mut groups: Vec<(String, Vec<&String>)> = Vec::new();
+    for n in notes {
+        let key = n.split_once(": ").map_or(n.as_str(), |(_, rest)| rest);
+        match groups.iter_mut().find(|(k, _)| k == key) {
+            Some((_, v)) => v.push(n),
+            None => groups.push((key.to_string(), vec![n])),
+        }
+    }
+    groups
+}
+
+/// What `import-osim` prints besides the import line and the unsupported features.
+pub struct ImportOutput {
+    /// Every note on its own line instead of one line per kind of note.
+    pub all_notes: bool,
+}
+
 pub fn import_osim(
     file: &Path,
     knee_deg: f64,
     with_default_ligaments: bool,
     output: &Path,
+    shown: &ImportOutput,
 ) -> Result<(), AnkleError> {
     let text = ankle_core::text::read_text(file, crate::max_input_bytes())?;
     let opts = ankle_core::osim::ImportOptions {
@@ -210,12 +231,18 @@ pub fn import_osim(
     // Validate what we write: the file must load.
     let model = Model::from_spec(spec)?;
     write_model(output, &model, Some(file))?;
+    let ligaments = match model.n_ligaments() {
+        // The ligaments are what a user of the default model expects most: say where they went.
+        0 => "no ligaments (the .osim has none; --with-default-ligaments adds the default \
+              model's 12)"
+            .to_string(),
+        n => format!("{n} ligaments"),
+    };
     println!(
-        "imported {} from {}: {} muscles, {} ligaments, knee {knee_deg}° -> {}",
+        "imported {} from {}: {} muscles, {ligaments}, knee {knee_deg}° -> {}",
         report.model_name,
         file.display(),
         report.muscles.len(),
-        model.n_ligaments(),
         output.display()
     );
     if !report.not_crossing.is_empty() {
@@ -227,8 +254,46 @@ pub fn import_osim(
     for u in &report.unsupported {
         println!("  unsupported {} `{}`: {}", u.kind, u.name, u.why);
     }
-    for n in &report.notes {
-        println!("  note: {n}");
+    if shown.all_notes {
+        for n in &report.notes {
+            println!("  note: {n}");
+        }
+        return Ok(());
+    }
+    let groups = group_notes(&report.notes);
+    for (_, g) in &groups {
+        match g.len() {
+            1 => println!("  note: {}", g[0]),
+            k => println!("  note ({k} alike, e.g.): {}", g[0]),
+        }
+    }
+    if groups.len() < report.notes.len() {
+        println!(
+            "  ({} notes in all; --all-notes lists each)",
+            report.notes.len()
+        );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::group_notes;
+
+    #[test]
+    fn notes_that_differ_only_in_the_element_are_one_group() {
+        let notes: Vec<String> = [
+            "tib_ant_r: Af absent, OpenSim 4.6 default 0.3 used",
+            "soleus_r: Af absent, OpenSim 4.6 default 0.3 used",
+            "joint mtp_r welded at its coordinates = 0 (toes rigid with the foot)",
+            "soleus_r: Flen absent, OpenSim 4.6 default 1.8 used",
+        ]
+        .map(String::from)
+        .to_vec();
+        let g = group_notes(&notes);
+        let sizes: Vec<usize> = g.iter().map(|(_, v)| v.len()).collect();
+        assert_eq!(sizes, [2, 1, 1]);
+        assert_eq!(g[0].1[0], &notes[0], "the first note is the example");
+        assert_eq!(g[0].0, "Af absent, OpenSim 4.6 default 0.3 used");
+    }
 }

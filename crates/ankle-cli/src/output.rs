@@ -1,4 +1,4 @@
-//! Result files: the core's SI columns plus the angles in degrees, as CSV or Storage, written
+//! Result files: the core's columns (SI, and the angles again in degrees), as CSV or Storage, written
 //! atomically (a temporary file in the same directory, then a rename).
 
 use std::io::Write;
@@ -31,35 +31,9 @@ impl Format {
     }
 }
 
-/// Angle columns (rad) that are repeated in degrees, as `<name>_deg`, after `euler_z`.
-pub const DEGREE_COLUMNS: [&str; 5] = ["qa", "qs", "euler_x", "euler_y", "euler_z"];
-
-/// `columns` and the row-major `data` under them, with the [`DEGREE_COLUMNS`] repeated in
-/// degrees after `euler_z` (or at the end).
-pub fn with_degree_columns(columns: &[String], data: &[f64]) -> (Vec<String>, Vec<f64>) {
-    let w = columns.len();
-    let src: Vec<usize> = DEGREE_COLUMNS
-        .iter()
-        .filter_map(|n| columns.iter().position(|c| c == n))
-        .collect();
-    let after = columns
-        .iter()
-        .position(|c| c == "euler_z")
-        .map_or(w, |i| i + 1);
-    let mut cols: Vec<String> = columns[..after].to_vec();
-    cols.extend(src.iter().map(|&i| format!("{}_deg", columns[i])));
-    cols.extend_from_slice(&columns[after..]);
-    let mut out = Vec::with_capacity(data.len() / w.max(1) * cols.len());
-    for row in data.chunks(w.max(1)) {
-        out.extend_from_slice(&row[..after]);
-        out.extend(src.iter().map(|&i| row[i].to_degrees()));
-        out.extend_from_slice(&row[after..]);
-    }
-    (cols, out)
-}
-
-/// Write a run's table (`columns` over row-major `data`) to `path` as every result file is
-/// written: the degree columns added, in `format` (Storage named by the file stem), atomically.
+/// Write a run's table (`columns` over row-major `data`, the core's columns with their degree
+/// columns) to `path` as every result file is written: in `format` (Storage named by the file
+/// stem), atomically.
 pub fn save_result(
     path: &Path,
     format: Format,
@@ -74,12 +48,11 @@ pub fn save_result(
             columns.len()
         ));
     }
-    let (cols, rows) = with_degree_columns(columns, data);
     let name = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    write_atomic(path, &render(format, &name, &cols, &rows))
+    write_atomic(path, &render(format, &name, columns, data))
 }
 
 /// The text of a result file.
@@ -125,24 +98,6 @@ mod tests {
     }
 
     #[test]
-    fn degree_columns_follow_euler_z_row_by_row() {
-        let cols = names(&["time", "qa", "euler_z", "f"]);
-        let data = [0.0, 1.0, -0.5, 7.0, 0.1, 2.0, 0.25, 8.0];
-        let (c, d) = with_degree_columns(&cols, &data);
-        assert_eq!(
-            c,
-            names(&["time", "qa", "euler_z", "qa_deg", "euler_z_deg", "f"])
-        );
-        let deg = |v: f64| v.to_degrees();
-        let want = [0.0, 1.0, -0.5, deg(1.0), deg(-0.5), 7.0];
-        assert_eq!(&d[..6], &want);
-        assert_eq!(&d[6..], &[0.1, 2.0, 0.25, deg(2.0), deg(0.25), 8.0]);
-        // Without euler_z the degree columns go last.
-        let (c, _) = with_degree_columns(&names(&["time", "qs"]), &[0.0, 1.0]);
-        assert_eq!(c, names(&["time", "qs", "qs_deg"]));
-    }
-
-    #[test]
     fn save_result_refuses_ragged_data_and_names_the_file() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("r.csv");
@@ -153,7 +108,7 @@ mod tests {
         save_result(&p, Format::Csv, &names(&["time", "qa"]), &[0.0, 1.0]).unwrap();
         assert!(std::fs::read_to_string(&p)
             .unwrap()
-            .starts_with("time,qa,qa_deg\n0,1,"));
+            .starts_with("time,qa\n0,1\n"));
     }
 }
 

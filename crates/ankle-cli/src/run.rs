@@ -17,9 +17,15 @@ use crate::output::{save_result, Format};
 use crate::summary::{Peaks, Record, Status};
 use crate::trajectory::{from_table, read_table, Mode, MotionSpec, Trajectory};
 
+/// The output step of a forward run when none is given: 1 ms (a 4-row step input still gives
+/// its response; prescribed runs default to the motion's own sample times).
+pub const DEFAULT_FORWARD_DT: f64 = 1e-3;
+
 /// Output times.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TimeSpec {
+    /// Forward runs every [`DEFAULT_FORWARD_DT`], prescribed runs at the input's times.
+    Default,
     /// The input file's sample times.
     Input,
     /// Every `dt` seconds from the first input time up to the last.
@@ -234,13 +240,13 @@ fn locate(tr: &Trajectory, e: &AnkleError) -> String {
     }
 }
 
-/// The columns of a result file of `mode` (the core's and the degree columns).
+/// The columns of a result file of `mode` (the core's, degree columns included).
 pub fn result_columns(model: &Model, mode: Mode) -> Vec<String> {
     let core = match mode {
         Mode::Forward => ankle_core::output::Mode::Forward,
         Mode::Prescribed => ankle_core::output::Mode::Prescribed,
     };
-    crate::output::with_degree_columns(&ankle_core::output::columns(model, core), &[]).0
+    ankle_core::output::columns(model, core)
 }
 
 fn result_width(model: &Model, mode: Mode) -> usize {
@@ -252,7 +258,10 @@ fn result_width(model: &Model, mode: Mode) -> usize {
 pub fn output_times(tr: &Trajectory, spec: &TimeSpec, width: usize) -> Result<Vec<f64>, String> {
     let (t0, t1) = (tr.times[0], *tr.times.last().expect("two rows"));
     Ok(match spec {
-        TimeSpec::Input => tr.times.clone(),
+        TimeSpec::Default if tr.mode == Mode::Forward => {
+            return output_times(tr, &TimeSpec::Dt(DEFAULT_FORWARD_DT), width)
+        }
+        TimeSpec::Input | TimeSpec::Default => tr.times.clone(),
         TimeSpec::Dt(dt) => {
             let steps = (t1 - t0) / dt + 1e-9;
             if !steps.is_finite() || steps >= u64::MAX as f64 {

@@ -72,7 +72,7 @@ fn check_writes(args: &SimulateArgs, output: &Path) -> Result<(), String> {
 
 pub fn run(args: &SimulateArgs) -> ExitCode {
     let model = match args.model.load() {
-        Ok(m) => m,
+        Ok(m) => args.run.model(m),
         Err(e) => return usage(e),
     };
     let format = args

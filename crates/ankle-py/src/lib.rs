@@ -215,6 +215,14 @@ impl PyModel {
             .map_err(|m| py_error(py, "AnkleIOError", m))
     }
 
+    /// The same model with gravity off (the tissues alone, the foot's weight supported); what
+    /// `gravity=False` of the runs uses.
+    fn without_gravity(&self) -> Self {
+        Self {
+            inner: self.inner.without_gravity(),
+        }
+    }
+
     /// The same model for the other foot (geometry mirrored x → −x).
     fn mirrored(&self, py: Python<'_>) -> PyResult<Self> {
         self.inner

@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use ankle_core::experiments::{
-    active, ligament_loads, passive, robot_trial, supination, Check, CheckKind, RunOptions,
+    active, ligament_loads, passive, robot_trial, supination, Check, CheckKind, Comparison,
+    RunOptions,
 };
 use ankle_core::{AnkleError, Model};
 
@@ -113,19 +114,80 @@ fn fmt(v: f64) -> String {
     }
 }
 
+/// A signed number (`+0.312`), for differences.
+fn signed(v: f64) -> String {
+    let s = fmt(v);
+    if v > 0.0 {
+        format!("+{s}")
+    } else {
+        s
+    }
+}
+
+/// A threshold as written in a criterion: a sign check's 0 is `0`, not `0.000`.
+fn threshold(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else {
+        fmt(v)
+    }
+}
+
+/// When a check passes, in words with its unit: `|difference| ≤ 0.5 N·m`, `model > 0 N`.
+fn criterion(c: &Check) -> String {
+    let unit = if c.unit.is_empty() || c.unit == "1" {
+        String::new()
+    } else {
+        format!(" {}", c.unit)
+    };
+    match c.comparison {
+        Comparison::Absolute => format!("\\|difference\\| ≤ {}{unit}", fmt(c.tolerance)),
+        Comparison::Relative => {
+            format!("\\|relative error\\| ≤ {} %", fmt(100.0 * c.tolerance))
+        }
+        Comparison::Greater => format!("model > {}{unit}", threshold(c.reference_value)),
+        Comparison::Less => format!("model < {}{unit}", threshold(c.reference_value)),
+        Comparison::OrderOfMagnitude => {
+            format!("\\|log10 ratio\\| ≤ {}", fmt(c.tolerance))
+        }
+    }
+}
+
+/// The table's cells of one check: reference, difference (model − reference, in its unit),
+/// relative error (%), log10(model / reference); "—" where the check does not use one.
+fn measures(c: &Check) -> [String; 4] {
+    let none = || "—".to_string();
+    let diff = || signed(c.model_value - c.reference_value);
+    match c.comparison {
+        Comparison::Absolute => [fmt(c.reference_value), diff(), none(), none()],
+        Comparison::Relative => [
+            fmt(c.reference_value),
+            diff(),
+            format!("{} %", signed(100.0 * c.error)),
+            none(),
+        ],
+        // A threshold, not a reference value: the criterion column gives it.
+        Comparison::Greater | Comparison::Less => [none(), none(), none(), none()],
+        Comparison::OrderOfMagnitude => [fmt(c.reference_value), none(), none(), signed(c.error)],
+    }
+}
+
 fn check_table(md: &mut String, checks: &[Check]) {
-    md.push_str("| check | kind | model value | reference value | error | tolerance | unit | result |\n|---|---|---|---|---|---|---|---|\n");
+    md.push_str(
+        "| check | kind | model value | reference value | unit | difference (model − reference, \
+         in the unit) | relative error | log10(model / reference) | passes when | result |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
+    );
     for c in checks {
+        let [reference, diff, rel, log] = measures(c);
         let _ = writeln!(
             md,
-            "| `{}` | {} | {} | {} | {} | {} | {} | {} |",
+            "| `{}` | {} | {} | {reference} | {} | {diff} | {rel} | {log} | {} | {} |",
             c.name,
             c.kind.label(),
             fmt(c.model_value),
-            fmt(c.reference_value),
-            fmt(c.error),
-            fmt(c.tolerance),
             c.unit,
+            criterion(c),
             if c.passed { "pass" } else { "**FAIL**" }
         );
     }
@@ -289,12 +351,11 @@ pub fn run_with(args: &ModelArgs, out: &Path, opts: &Options) -> Result<(), Ankl
         for (exp, c) in &failed {
             let _ = writeln!(
                 sum,
-                "- experiment {exp}: `{}` (model {} vs reference {} {}, tolerance {})",
+                "- experiment {exp}: `{}` (model {} {}; passes when {})",
                 c.name,
                 fmt(c.model_value),
-                fmt(c.reference_value),
                 c.unit,
-                fmt(c.tolerance)
+                criterion(c)
             );
         }
         sum.push('\n');
@@ -334,4 +395,53 @@ pub fn kind_counts(all: &[(String, Check)]) -> String {
 
 fn failed(checks: &[Check], name: &str) -> bool {
     checks.iter().any(|c| c.name == name && !c.passed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(c: &Check) -> String {
+        let mut md = String::new();
+        check_table(&mut md, std::slice::from_ref(c));
+        md.lines().nth(2).unwrap().to_string()
+    }
+
+    /// Each measure has its own column, empty ("—") where the check does not use it; a
+    /// threshold check states its threshold in the criterion, not as a reference of 0.
+    #[test]
+    fn check_rows_separate_the_measures() {
+        let abs = Check::absolute("a", 1.25, 1.0, 0.5, "N·m", "");
+        assert_eq!(
+            row(&abs),
+            "| `a` | validated | 1.250 | 1.000 | N·m | +0.250 | — | — | \\|difference\\| ≤ 0.500 N·m | pass |"
+        );
+        let rel = Check::relative("r", 90.0, 100.0, 0.2, "N", "");
+        assert!(
+            row(&rel)
+                .contains("| -10.000 | -10.000 % | — | \\|relative error\\| ≤ 20.000 % | pass |"),
+            "{}",
+            row(&rel)
+        );
+        let less = Check::less("l", 120.0, 0.0, "N", "");
+        assert!(
+            row(&less).contains("| 120.000 | — | N | — | — | — | model < 0 N | **FAIL** |"),
+            "{}",
+            row(&less)
+        );
+        let mag = Check::order_of_magnitude("o", 20.0, 2.0, 1.0, "N·m/rad", "");
+        assert!(
+            row(&mag).contains("| — | — | +1.000 | \\|log10 ratio\\| ≤ 1.000 | pass |"),
+            "{}",
+            row(&mag)
+        );
+        let header = check_table_header();
+        assert!(header.contains("difference (model − reference, in the unit)"));
+    }
+
+    fn check_table_header() -> String {
+        let mut md = String::new();
+        check_table(&mut md, &[]);
+        md.lines().next().unwrap().to_string()
+    }
 }

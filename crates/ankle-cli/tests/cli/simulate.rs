@@ -15,9 +15,20 @@ fn help_shows_examples() {
         .assert()
         .success()
         .stdout(predicate::str::contains("Examples:").and(predicate::str::contains("ankle batch")));
-    for sub in ["simulate", "batch", "kinematics", "reproduce"] {
+    for sub in [
+        &["simulate"][..],
+        &["batch"],
+        &["kinematics"],
+        &["reproduce"],
+        &["model"],
+        &["model", "show"],
+        &["model", "validate"],
+        &["model", "export"],
+        &["model", "import-osim"],
+    ] {
         ankle()
-            .args([sub, "--help"])
+            .args(sub)
+            .arg("--help")
             .assert()
             .success()
             .stdout(predicate::str::contains("Example"));
@@ -269,4 +280,65 @@ fn simulate_on_a_terminal_draws_a_progress_bar_and_writes_the_same_result() {
         .success()
         .stderr(predicate::str::contains("output times").not());
     assert_eq!(fs::read(&on_tty).unwrap(), fs::read(&plain).unwrap());
+}
+
+/// A forward run of a four-row file reports every 1 ms by default; `--input-times` gives the
+/// file's rows, `--dt` its own step; a prescribed run defaults to the motion's times.
+#[test]
+fn forward_runs_report_every_millisecond_by_default() {
+    let tmp = TempDir::new().unwrap();
+    let run = |input: &str, extra: &[&str], name: &str| {
+        let out = tmp.path().join(name);
+        ankle()
+            .arg("simulate")
+            .arg(example(input))
+            .args(extra)
+            .args(["-q", "-o"])
+            .arg(&out)
+            .assert()
+            .success();
+        col(&read_csv(&out), "time")
+    };
+    let t = run("moment_step.csv", &[], "default.csv");
+    assert_eq!(t.len(), 501);
+    assert_eq!((t[0], t[100], t[101], t[500]), (0.0, 0.1, 0.101, 0.5));
+    assert_eq!(
+        run("moment_step.csv", &["--input-times"], "rows.csv"),
+        [0.0, 0.1, 0.101, 0.5]
+    );
+    assert_eq!(run("moment_step.csv", &["--dt", "0.1"], "dt.csv").len(), 6);
+    let motion = run("euler_motion.csv", &[], "motion.csv");
+    assert_eq!(motion.len(), 26, "the motion's own rows");
+    assert!(motion.windows(2).all(|w| w[1] > w[0]));
+    ankle()
+        .arg("simulate")
+        .arg(example("moment_step.csv"))
+        .args(["--dt", "0.1", "--input-times"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--input-times"));
+}
+
+/// `--no-gravity`: the foot's weight no longer plantarflexes it, so under the same dorsiflexing
+/// moment it ends further dorsiflexed; both runs start from the same rest state.
+#[test]
+fn no_gravity_removes_the_foot_weight() {
+    let tmp = TempDir::new().unwrap();
+    let end = |extra: &[&str], name: &str| {
+        let out = tmp.path().join(name);
+        ankle()
+            .arg("simulate")
+            .arg(example("moment_step.csv"))
+            .args(extra)
+            .args(["--dt", "0.05", "-q", "-o"])
+            .arg(&out)
+            .assert()
+            .success();
+        let t = read_csv(&out);
+        col(&t, "euler_x_deg")
+    };
+    let with = end(&[], "g.csv");
+    let without = end(&["--no-gravity"], "n.csv");
+    assert_eq!(with[0], without[0]);
+    assert!(without[10] > with[10] + 0.1, "{with:?} vs {without:?}");
 }

@@ -50,6 +50,22 @@ impl CheckKind {
     }
 }
 
+/// How a check compares the model with its reference (what `error` and `tolerance` mean).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Comparison {
+    /// `error = |model − reference|` in the check's unit, `≤ tolerance`.
+    #[default]
+    Absolute,
+    /// `error = (model − reference) / |reference|` (a fraction), `|error| ≤ tolerance`.
+    Relative,
+    /// `model > reference` (a threshold): `error` is the margin, no tolerance.
+    Greater,
+    /// `model < reference` (a threshold): `error` is the margin, no tolerance.
+    Less,
+    /// `error = log10(|model| / |reference|)`, `|error| ≤ tolerance` (orders of magnitude).
+    OrderOfMagnitude,
+}
+
 /// One comparison of a model value with a reference value.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Check {
@@ -66,6 +82,8 @@ pub struct Check {
     /// What is compared, how, and where the reference comes from.
     pub note: String,
     pub kind: CheckKind,
+    /// What `error` and `tolerance` mean.
+    pub comparison: Comparison,
 }
 
 impl Check {
@@ -89,6 +107,7 @@ impl Check {
             passed: error.is_finite() && error <= tolerance,
             note: note.into(),
             kind: CheckKind::Validation,
+            comparison: Comparison::Absolute,
         }
     }
 
@@ -124,6 +143,7 @@ impl Check {
             passed: error.is_finite() && error.abs() <= tolerance,
             note: note.into(),
             kind: CheckKind::Validation,
+            comparison: Comparison::Relative,
         }
     }
 
@@ -146,6 +166,7 @@ impl Check {
             passed: error.is_finite() && error > 0.0,
             note: note.into(),
             kind: CheckKind::Validation,
+            comparison: Comparison::Greater,
         }
     }
 
@@ -168,6 +189,7 @@ impl Check {
             passed: error.is_finite() && error > 0.0,
             note: note.into(),
             kind: CheckKind::Validation,
+            comparison: Comparison::Less,
         }
     }
 
@@ -191,6 +213,7 @@ impl Check {
             passed: error.is_finite() && error.abs() <= tolerance,
             note: note.into(),
             kind: CheckKind::Validation,
+            comparison: Comparison::OrderOfMagnitude,
         }
     }
 }

@@ -184,6 +184,16 @@ impl Model {
         self.spec.to_json()
     }
 
+    /// The same model with gravity off (the tissues alone, the foot's weight supported); its
+    /// model file says so too, so a copy made from it stays without gravity.
+    pub fn without_gravity(&self) -> Model {
+        let mut m = self.clone();
+        m.gravity = Vector3::zeros();
+        m.spec.gravity.value = [0.0; 3];
+        m.spec.gravity.source = Some("switched off (--no-gravity, gravity=False)".into());
+        m
+    }
+
     /// The same model for the other foot.
     pub fn mirrored(&self) -> Result<Model> {
         Model::from_spec(self.spec.mirrored())

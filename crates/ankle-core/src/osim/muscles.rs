@@ -14,8 +14,14 @@ pub(super) fn prop(
         Some(_) => Ok((float(f, tag)?, format!("{fname} {tag}"))),
         None => match default {
             Some(d) => {
+                // Angles in degrees, as the model file and docs give them (the radians after).
+                let value = if tag.contains("pennation") {
+                    format!("{:.2}° ({d} rad)", d.to_degrees())
+                } else {
+                    d.to_string()
+                };
                 report.notes.push(format!(
-                    "{fname}: {tag} absent, OpenSim 4.6 default {d} used"
+                    "{fname}: {tag} absent, OpenSim 4.6 default {value} used"
                 ));
                 Ok((d, format!("{fname} {tag} absent: OpenSim 4.6 default")))
             }
