@@ -24,10 +24,11 @@ def test_saved_results_read_back_exactly(run, tmp_path, suffix, in_degrees):
     run.save(path)
     table = ankle.read_table(path)
     assert table.in_degrees is in_degrees and len(table) == 21
-    # The CLI's layout: the angles repeated in degrees right after euler_z.
+    # The CLI's layout, which the result has too: the angles repeated in degrees after euler_z.
     k = run.columns.index("euler_z") + 1
     deg = ["qa_deg", "qs_deg", "euler_x_deg", "euler_y_deg", "euler_z_deg"]
-    assert table.columns == run.columns[:k] + deg + run.columns[k:]
+    assert run.columns[k:k + 5] == deg
+    assert table.columns == run.columns
     for name in run.columns:  # shortest round-trip decimals: bit for bit
         assert np.array_equal(table[name], run[name]), name
     for name in deg:

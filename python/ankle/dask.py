@@ -157,6 +157,7 @@ def simulate_batch(
     rtol: float = 1e-6,
     atol: float = 1e-8,
     max_steps: Optional[int] = None,
+    gravity: bool = True,
 ) -> BatchResult:
     """:func:`ankle.simulate_batch` in chunks of ``chunk_size`` trajectories over ``client``
     (a ``dask.distributed.Client``). Arguments as the local call; ``threads`` is the thread
@@ -176,7 +177,8 @@ def simulate_batch(
         variants,
         n,
         chunk_size,
-        dict(threads=threads, method=method, rtol=rtol, atol=atol, max_steps=max_steps),
+        dict(threads=threads, method=method, rtol=rtol, atol=atol, max_steps=max_steps,
+             gravity=gravity),
     )
 
 
@@ -197,6 +199,7 @@ def prescribe_batch(
     rtol: float = 1e-6,
     atol: float = 1e-8,
     max_steps: Optional[int] = None,
+    gravity: bool = True,
 ) -> BatchResult:
     """:func:`ankle.prescribe_batch` in chunks over ``client``; see :func:`simulate_batch`.
 
@@ -216,5 +219,6 @@ def prescribe_batch(
         variants,
         n,
         chunk_size,
-        dict(threads=threads, method=method, rtol=rtol, atol=atol, max_steps=max_steps),
+        dict(threads=threads, method=method, rtol=rtol, atol=atol, max_steps=max_steps,
+             gravity=gravity),
     )

@@ -34,7 +34,7 @@ fn _read_table<'py>(py: Python<'py>, path: PathBuf, max_input_mb: u64) -> PyResu
     })
 }
 
-/// Write a result table as `ankle simulate -o path` does (degree columns added; CSV, or
+/// Write a result table as `ankle simulate -o path` does (its columns as they are; CSV, or
 /// Storage for `.sto`/`.mot`; atomically).
 #[pyfunction]
 fn _save_result(

@@ -251,7 +251,7 @@ fn simulate_on_a_terminal_draws_a_progress_bar_and_writes_the_same_result() {
     let (on_tty, plain) = (tmp.path().join("tty.csv"), tmp.path().join("plain.csv"));
     let args = |out: &Path| {
         format!(
-            "'{}' simulate '{}' -o '{}' --method rk45 --rtol 1e-9 --atol 1e-11",
+            "'{}' simulate '{}' -o '{}' --input-times --method rk45 --rtol 1e-9 --atol 1e-11",
             env!("CARGO_BIN_EXE_ankle"),
             input.display(),
             out.display()
@@ -274,6 +274,7 @@ fn simulate_on_a_terminal_draws_a_progress_bar_and_writes_the_same_result() {
             input.to_str().unwrap(),
             "-o",
             plain.to_str().unwrap(),
+            "--input-times",
         ])
         .args(["--method", "rk45", "--rtol", "1e-9", "--atol", "1e-11"])
         .assert()
