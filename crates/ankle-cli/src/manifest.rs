@@ -54,7 +54,8 @@ pub fn plan(inputs: &Path, out: &Path, base: &JobOptions) -> Result<Vec<Planned>
         let same = std::fs::canonicalize(inputs).ok() == std::fs::canonicalize(out).ok();
         if same {
             return Err(format!(
-                "{src}: the output directory must not be the input directory"
+                "{src}: the output directory must not be the input directory; give another \
+                 --out, such as --out runs/batch"
             ));
         }
         let mut files: Vec<PathBuf> = std::fs::read_dir(inputs)

@@ -28,7 +28,9 @@ pub fn plain_relative(cell: &str) -> Result<PathBuf, String> {
         }
     }
     if out.as_os_str().is_empty() || cell.ends_with('/') || cell.ends_with('\\') {
-        return Err(format!("output \"{cell}\" names no file"));
+        return Err(format!(
+            "output \"{cell}\" names no file: give a file name inside --out, such as trial1.csv"
+        ));
     }
     Ok(out)
 }

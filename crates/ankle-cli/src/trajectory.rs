@@ -287,7 +287,7 @@ fn increasing_times(table: &Table, tc: usize) -> Result<Vec<f64>, String> {
     let nt = table.rows.len();
     if nt < 2 {
         return Err(format!(
-            "{}: needs at least two rows of data, found {nt}",
+            "{}: needs at least two rows of data (a time and its inputs per row), found {nt}",
             table.source
         ));
     }
