@@ -82,8 +82,9 @@ def test_results_equal_cli(tmp_path, model):
     for name, header, cols, expected in cases:
         src, out = tmp_path / f"{name}.csv", tmp_path / f"{name}_out.csv"
         _write_csv(src, header, cols)
-        p = subprocess.run([exe, "simulate", str(src), "-o", str(out), "--method", "rk45", "-q"],
-                           capture_output=True, text=True, timeout=120)
+        # At the input's rows, the output times of the Python runs (forward runs default to 1 ms).
+        p = subprocess.run([exe, "simulate", str(src), "-o", str(out), "--method", "rk45", "-q",
+                            "--input-times"], capture_output=True, text=True, timeout=120)
         assert p.returncode == 0, p.stderr
         got = _read_csv(out)
         missing = [c for c in expected.columns if c not in got]
