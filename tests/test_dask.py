@@ -72,3 +72,14 @@ def test_dask_validates_before_submitting(client, model):
         ankle.dask.simulate_batch(client, model, t, n=2, method="nope")
     empty = ankle.dask.simulate_batch(client, model, t, n=0)
     assert empty.data.shape[0] == 0
+
+
+def test_dask_takes_gravity_and_one_level_per_trajectory(client, model):
+    """`gravity=False` and by-name (N,) excitations reach the chunks as in the local call."""
+    t = np.linspace(0.0, 0.2, 21)
+    levels = np.linspace(0.0, 1.0, 7)
+    kw = dict(excitation={"tib_ant": levels}, gravity=False, method="rk45")
+    local = ankle.simulate_batch(model, t, **kw)
+    remote = ankle.dask.simulate_batch(client, model, t, chunk_size=3, **kw)
+    assert np.array_equal(remote.data, local.data)
+    assert not np.array_equal(local.data, ankle.simulate_batch(model, t, **{**kw, "gravity": True}).data)
