@@ -54,7 +54,8 @@ pub fn plan(inputs: &Path, out: &Path, base: &JobOptions) -> Result<Vec<Planned>
         let same = std::fs::canonicalize(inputs).ok() == std::fs::canonicalize(out).ok();
         if same {
             return Err(format!(
-                "{src}: the output directory must not be the input directory"
+                "{src}: the output directory must not be the input directory; give another \
+                 --out, such as --out runs/batch"
             ));
         }
         let mut files: Vec<PathBuf> = std::fs::read_dir(inputs)
@@ -282,7 +283,11 @@ fn apply_row(
                     .parse::<usize>()
                     .map_err(|_| at(format!("max_steps must be a whole number, got \"{f}\"")))?
             }
-            "dt" => opts.times = crate::run::TimeSpec::Dt(check_dt(num()?).map_err(at)?),
+            "dt" if f.eq_ignore_ascii_case("input") => opts.times = crate::run::TimeSpec::Input,
+            "dt" => {
+                let dt = parse_num(f).map_err(|e| at(format!("{e} (dt: a step in s, or `input`)")));
+                opts.times = crate::run::TimeSpec::Dt(check_dt(dt?).map_err(at)?)
+            }
             "qa0_deg" => q0[0] = Some(num()?),
             "qs0_deg" => q0[1] = Some(num()?),
             "equilibrium" => match f.to_ascii_lowercase().as_str() {
