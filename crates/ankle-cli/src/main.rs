@@ -8,12 +8,15 @@ pub use ankle_cli::{max_input_bytes, read_input, ModelArgs};
 use clap::{Parser, Subcommand};
 
 mod args;
+mod assess_cmd;
 mod batch;
 mod kinematics_cmd;
 mod manifest;
 mod model_cmd;
 mod paths;
+mod plan_cmd;
 mod progress;
+mod rehab_plot;
 mod run;
 mod simulate_cmd;
 mod summary;
@@ -64,6 +67,13 @@ enum Command {
     #[command(
         after_help = "Example:\n  ankle reproduce --out results\n  ankle reproduce --out results --trial my_trial.csv"
     )]
+    /// Assess trajectories against ligament and robot limits: peaks, margins, intervals over
+    /// the limit, a ranking (exit code 0 all limits hold, 1 one exceeded, 2 bad input).
+    #[command(after_help = ASSESS_HELP)]
+    Assess(assess_cmd::AssessArgs),
+    /// Plan the largest-range rosette trajectory that keeps every ligament under its limit.
+    #[command(after_help = PLAN_HELP)]
+    Plan(plan_cmd::PlanArgs),
     Reproduce {
         /// Output directory (created if missing).
         #[arg(long, default_value = "results")]
@@ -103,6 +113,23 @@ optionally, output, mode, method, rtol, atol, max_steps, dt, qa0_deg, qs0_deg,
 equilibrium, initial_state (empty cells take the command-line value). Exit codes: 0 all ok, 1 some failed,
 2 usage error, 130 interrupted (Ctrl-C: the trajectories in flight finish, the summary is
 written).";
+
+const ASSESS_HELP: &str = "\
+Examples:
+  ankle assess data/examples/rehab/pf_inversion.csv
+  ankle assess data/examples/rehab/*.csv --injured ATaFL=0.5 --out assessed
+  ankle assess my_robot_trial.csv --limits my_limits.json --max-moment 15 --json
+
+Default limits: the cited failure loads / 4 (docs/rehab.md). Exit codes: 0 every limit
+holds, 1 a limit is exceeded, 2 bad input.";
+
+const PLAN_HELP: &str = "\
+Examples:
+  ankle plan --directions df,pf,inv,ev -o plan.csv
+  ankle plan --directions df,pf,inv,ev,pf+inv --injured ATaFL=0.5 --speed 10 -o plan.csv
+
+Writes the trajectory (time, qa_deg, qs_deg; `ankle assess` and `ankle simulate` read it),
+plan.json and plan.svg beside it. The family and the search: docs/rehab.md.";
 
 #[derive(Subcommand)]
 enum ModelCommand {
@@ -170,6 +197,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Simulate(args) => return simulate_cmd::run(&args),
         Command::Batch(args) => return batch::run(&args),
+        Command::Assess(args) => return assess_cmd::run(&args),
+        Command::Plan(args) => return plan_cmd::run(&args),
         Command::Model(ModelCommand::Show { model }) => model_cmd::show(&model),
         Command::Model(ModelCommand::Validate { file }) => model_cmd::validate(&file),
         Command::Model(ModelCommand::ImportOsim {

@@ -25,6 +25,7 @@ pub mod model;
 pub mod osim;
 pub mod output;
 pub mod path;
+pub mod rehab;
 pub mod simd;
 pub mod simulate;
 pub mod spec;

@@ -13,6 +13,7 @@ mod batch;
 mod curves;
 mod files;
 mod poll;
+mod rehab;
 mod reproduce;
 mod sim;
 
@@ -474,6 +475,7 @@ fn _ankle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_simd_env_error, m)?)?;
     m.add_function(wrap_pyfunction!(_test_panic, m)?)?;
     sim::register(m)?;
+    rehab::register(m)?;
     curves::register(m)?;
     batch::register(m)?;
     reproduce::register(m)?;

@@ -14,6 +14,7 @@ mod batch;
 mod errors;
 mod hostile;
 mod model;
+mod rehab;
 mod simulate;
 
 fn ankle() -> Command {

@@ -1,0 +1,129 @@
+//! `ankle assess` and `ankle plan`: the documented examples run, exit codes (0 limits hold, 1
+//! exceeded, 2 bad input), the ranking, the files written.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use super::{ankle, write};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn rehab_example(name: &str) -> PathBuf {
+    root().join("data/examples/rehab").join(name)
+}
+
+/// Every `ankle …` line of the first sh block of docs/rehab.md, run in a scratch directory
+/// (the data paths made absolute): none is a usage error, and the plan passes `assess`.
+#[test]
+fn documented_examples_run() {
+    let doc = fs::read_to_string(root().join("docs/rehab.md")).unwrap();
+    let block = doc.split("```sh").nth(1).unwrap().split("```").next().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let data = root().join("data");
+    let mut ran = 0;
+    for line in block.lines().filter(|l| l.starts_with("ankle ")) {
+        let args: Vec<String> = line
+            .split_whitespace()
+            .skip(1)
+            .map(|a| match a.strip_prefix("data/") {
+                Some(rest) => data.join(rest).to_string_lossy().into_owned(),
+                None => a.to_string(),
+            })
+            .collect();
+        let out = ankle().args(&args).current_dir(dir.path()).output().unwrap();
+        let code = out.status.code().unwrap();
+        let text = String::from_utf8_lossy(&out.stderr);
+        assert!(code == 0 || code == 1, "{line}: exit {code}\n{text}");
+        if line == "ankle assess plan.csv" || line.ends_with("gentle_flexion.csv") {
+            assert_eq!(code, 0, "{line}\n{}", String::from_utf8_lossy(&out.stdout));
+        }
+        ran += 1;
+    }
+    assert!(ran >= 6, "only {ran} examples found");
+    for f in ["plan.csv", "plan.json", "plan.svg", "assessed/ranking.csv"] {
+        assert!(dir.path().join(f).metadata().unwrap().len() > 0, "{f}");
+    }
+    let injured = fs::read_to_string(dir.path().join("plan_injured.json")).unwrap();
+    assert!(injured.contains("\"limited_by\""));
+}
+
+#[test]
+fn exceeded_limits_exit_1_and_rank_worst_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let pf_inv = rehab_example("pf_inversion.csv");
+    let gentle = rehab_example("gentle_flexion.csv");
+    let out = ankle()
+        .args(["assess", "--injured", "ATaFL=0.1", "--out"])
+        .arg(dir.path())
+        .arg(&gentle)
+        .arg(&pf_inv)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    let ranking = fs::read_to_string(dir.path().join("ranking.csv")).unwrap();
+    let rows: Vec<&str> = ranking.lines().skip(1).collect();
+    assert!(rows[0].contains("pf_inversion") && rows[0].contains(",false,"), "{ranking}");
+    assert!(rows[0].ends_with(",ATaFL"), "{ranking}");
+    assert!(rows[1].contains("gentle_flexion") && rows[1].contains(",true,"), "{ranking}");
+    let svg = fs::read_to_string(dir.path().join("pf_inversion_margin.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("ATaFL"));
+    let json: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(dir.path().join("assessment.json")).unwrap())
+            .unwrap();
+    let lig = json[0]["ligaments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|l| l["name"] == "ATaFL")
+        .unwrap()
+        .clone();
+    let limit = lig["force_limit"].as_f64().unwrap();
+    assert!((limit - 0.1 * 138.9 / 4.0).abs() < 1e-9);
+    assert!(lig["peak_force"].as_f64().unwrap() > limit);
+    assert!(!lig["exceeded"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn bad_input_exits_2_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let gentle = rehab_example("gentle_flexion.csv");
+    let bad_limits = write(dir.path(), "limits.json", r#"{"ligaments": {"ACL": {"force": 3}}}"#);
+    let bad_csv = write(dir.path(), "bad.csv", "time,qa\n0,0\n1,zz\n");
+    let cases: Vec<(Vec<std::ffi::OsString>, &str)> = vec![
+        (vec!["--injured".into(), "ATaFL=2".into(), gentle.clone().into()], "injured.ATaFL"),
+        (vec!["--injured".into(), "ATaFL".into(), gentle.clone().into()], "NAME=FRACTION"),
+        (vec!["--limits".into(), bad_limits.into(), gentle.clone().into()], "ACL"),
+        (vec!["--max-moment".into(), "-1".into(), gentle.clone().into()], "--max-moment"),
+        (vec![bad_csv.into()], "bad.csv:3"),
+        (vec![dir.path().join("missing.csv").into()], "missing.csv"),
+    ];
+    for (args, want) in cases {
+        let out = ankle().arg("assess").args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+    let out = ankle()
+        .args(["plan", "--directions", "df,up", "-o"])
+        .arg(dir.path().join("p.csv"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("\"up\""));
+}
+
+#[test]
+fn forward_moments_are_assessed_against_the_robot_limit() {
+    let traj = rehab_example("robot_moments.csv");
+    let ok = ankle().arg("assess").arg(&traj).args(["--json", "--max-moment", "5"]).output();
+    let ok = ok.unwrap();
+    assert_eq!(ok.status.code(), Some(0), "{}", String::from_utf8_lossy(&ok.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&ok.stdout).unwrap();
+    assert!((v[0]["moments"]["peak"][1].as_f64().unwrap() - 3.0).abs() < 1e-12);
+    let over = ankle().arg("assess").arg(&traj).args(["--max-moment", "2.5"]).output();
+    let over = over.unwrap();
+    assert_eq!(over.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&over.stdout).contains("worst: moment"));
+}

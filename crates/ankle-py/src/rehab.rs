@@ -1,0 +1,193 @@
+//! Rehabilitation: `ankle.assess` and `ankle.plan` (thin: convert, release the GIL, call
+//! `ankle_core::rehab`, convert back to dicts of NumPy arrays).
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use ankle_core::rehab::{
+    assess_table, plan, Assessment, Direction, Interval, Limits, PlanOptions,
+};
+use ankle_core::AnkleError;
+use numpy::{IntoPyArray, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::poll::run_polled;
+use crate::{shielded, to_py, PyModel};
+
+/// The limits: a limits-file text (JSON) or the defaults, then injuries and the robot's limit.
+fn limits_of(
+    model: &ankle_core::Model,
+    limits: Option<&str>,
+    injured: Option<Vec<(String, f64)>>,
+    max_moment: Option<f64>,
+) -> Result<Limits, AnkleError> {
+    let mut l = match limits {
+        Some(text) => Limits::from_json(model, text)?,
+        None => Limits::default_for(model),
+    };
+    for (name, f) in injured.unwrap_or_default() {
+        l.injure(&name, f)?;
+    }
+    if let Some(m) = max_moment {
+        if !(m.is_finite() && m > 0.0) {
+            return Err(AnkleError::input("max_moment", format!("must be finite and > 0, got {m}")));
+        }
+        l.max_moment = Some(m);
+    }
+    Ok(l)
+}
+
+fn intervals<'py>(py: Python<'py>, v: &[Interval]) -> PyResult<Bound<'py, PyList>> {
+    PyList::new(py, v.iter().map(|i| (i.start, i.end)))
+}
+
+fn assessment_dict<'py>(py: Python<'py>, a: &Assessment) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("time", a.times.clone().into_pyarray(py))?;
+    let ligs = PyList::empty(py);
+    for l in &a.ligaments {
+        let x = PyDict::new(py);
+        x.set_item("name", &l.name)?;
+        x.set_item("force_limit", l.force_limit)?;
+        x.set_item("strain_limit", l.strain_limit)?;
+        x.set_item("peak_force", l.peak_force)?;
+        x.set_item("peak_force_time", l.peak_force_time)?;
+        x.set_item("peak_strain", l.peak_strain)?;
+        x.set_item("peak_strain_time", l.peak_strain_time)?;
+        x.set_item("peak_fraction", l.peak_fraction)?;
+        x.set_item("peak_fraction_time", l.peak_fraction_time)?;
+        x.set_item("fraction", l.fraction.clone().into_pyarray(py))?;
+        x.set_item("exceeded", intervals(py, &l.exceeded)?)?;
+        ligs.append(x)?;
+    }
+    d.set_item("ligaments", ligs)?;
+    if let Some(m) = &a.moments {
+        let x = PyDict::new(py);
+        x.set_item("peak", m.peak.to_vec())?;
+        x.set_item("peak_time", m.peak_time.to_vec())?;
+        x.set_item("limit", m.limit)?;
+        x.set_item("fraction", m.fraction.clone().into_pyarray(py))?;
+        x.set_item("exceeded", intervals(py, &m.exceeded)?)?;
+        d.set_item("moments", x)?;
+    } else {
+        d.set_item("moments", py.None())?;
+    }
+    let (worst, fraction) = a.worst();
+    d.set_item("passes", a.passes())?;
+    d.set_item("worst", worst)?;
+    d.set_item("worst_fraction", fraction)?;
+    Ok(d)
+}
+
+/// Assess a result table; see `ankle.assess`.
+#[pyfunction]
+#[pyo3(signature = (model, columns, data, moment=None, limits=None, injured=None, max_moment=None))]
+#[allow(clippy::too_many_arguments)]
+fn _assess<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    columns: Vec<String>,
+    data: PyReadonlyArray2<'py, f64>,
+    moment: Option<PyReadonlyArray2<'py, f64>>,
+    limits: Option<String>,
+    injured: Option<Vec<(String, f64)>>,
+    max_moment: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = &model.inner;
+    let err = |e| to_py(py, e);
+    if data.shape()[1] != columns.len() {
+        return Err(err(AnkleError::input("data", "has a column count other than columns'")));
+    }
+    let flat = data.as_slice()?.to_vec();
+    let applied: Option<Vec<[f64; 3]>> = match moment {
+        None => None,
+        Some(a) if a.shape()[1] == 3 => {
+            Some(a.as_slice()?.chunks_exact(3).map(|r| [r[0], r[1], r[2]]).collect())
+        }
+        Some(a) => {
+            let msg = format!("has {} columns, expected 3 (x, y, z)", a.shape()[1]);
+            return Err(err(AnkleError::input("moment", msg)));
+        }
+    };
+    let l = limits_of(m, limits.as_deref(), injured, max_moment).map_err(err)?;
+    let a = shielded(py, || {
+        py.detach(|| assess_table(m, &columns, &flat, applied.as_deref(), &l))
+            .map_err(err)
+    })?;
+    assessment_dict(py, &a)
+}
+
+/// Plan the largest safe rosette; see `ankle.plan`.
+#[pyfunction]
+#[pyo3(signature = (model, directions, speed=20.0, max_range_deg=60.0, tolerance_deg=0.25, dt=0.02, limits=None, injured=None, max_moment=None, progress=None))]
+#[allow(clippy::too_many_arguments)]
+fn _plan<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    directions: Vec<String>,
+    speed: f64,
+    max_range_deg: f64,
+    tolerance_deg: f64,
+    dt: f64,
+    limits: Option<String>,
+    injured: Option<Vec<(String, f64)>>,
+    max_moment: Option<f64>,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = &model.inner;
+    let err = |e| to_py(py, e);
+    let directions = directions
+        .iter()
+        .map(|d| Direction::parse(d))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(err)?;
+    let l = limits_of(m, limits.as_deref(), injured, max_moment).map_err(err)?;
+    let opts = PlanOptions {
+        directions,
+        speed_deg_s: speed,
+        max_amplitude_deg: max_range_deg,
+        tolerance_deg,
+        dt,
+        ..PlanOptions::default()
+    };
+    let done = AtomicUsize::new(0);
+    let report = |d: usize, _: usize| {
+        done.fetch_max(d, Ordering::Relaxed);
+    };
+    let cancel = opts.simulation.cancel.clone();
+    let p = shielded(py, || {
+        run_polled(
+            py,
+            progress,
+            opts.trial_runs(),
+            || done.load(Ordering::Relaxed),
+            || cancel.cancel(),
+            || plan(m, &l, &opts, &report),
+        )?
+        .map_err(err)
+    })?;
+    let d = PyDict::new(py);
+    d.set_item("time", p.motion.times.clone().into_pyarray(py))?;
+    d.set_item("qa", p.motion.qa.clone().into_pyarray(py))?;
+    d.set_item("qs", p.motion.qs.clone().into_pyarray(py))?;
+    let dirs = PyList::empty(py);
+    for x in &p.directions {
+        let e = PyDict::new(py);
+        e.set_item("direction", x.direction.name())?;
+        e.set_item("amplitude_deg", x.amplitude_deg)?;
+        e.set_item("limited_by", &x.limited_by)?;
+        e.set_item("tip_euler_deg", x.tip_euler_deg.to_vec())?;
+        e.set_item("reached_deg", x.reached_deg)?;
+        e.set_item("physiological_deg", x.physiological_deg)?;
+        dirs.append(e)?;
+    }
+    d.set_item("directions", dirs)?;
+    d.set_item("assessment", assessment_dict(py, &p.assessment)?)?;
+    Ok(d)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(_assess, m)?)?;
+    m.add_function(wrap_pyfunction!(_plan, m)?)?;
+    Ok(())
+}
