@@ -6,7 +6,8 @@
 (3,)
 
 Submodules: :mod:`ankle.curves` (element curves), :mod:`ankle.batch` (many trajectories in
-parallel: :func:`simulate_batch`, :func:`prescribe_batch`), :mod:`ankle.plot` (matplotlib
+parallel: :func:`simulate_batch`, :func:`prescribe_batch`), :mod:`ankle.rehab` (:func:`assess`
+a trajectory against ligament limits, :func:`plan` the largest safe range), :mod:`ankle.plot` (matplotlib
 helpers; ``pip install ankle[plot]``) and :mod:`ankle.dask` (batches over a
 ``dask.distributed`` cluster; ``pip install ankle[dask]``). The optional ones are imported on
 first use (``ankle.plot``) so ``import ankle`` never needs matplotlib or dask.
@@ -22,7 +23,7 @@ from . import _cpu
 
 _cpu.check()  # before anything loads the compiled module: name a missing CPU feature
 
-from . import batch, curves, files
+from . import batch, curves, files, rehab
 from ._ankle import Model, __version__, _simd_env_error, simd_build
 from .batch import BatchResult, prescribe_batch, simulate_batch
 from .errors import (
@@ -34,6 +35,7 @@ from .errors import (
     NumericalError,
 )
 from .files import Table, read_table
+from .rehab import Assessment, Plan, assess, plan
 from .simulation import SimulationResult, prescribe, simulate
 
 __all__ = [
@@ -44,6 +46,11 @@ __all__ = [
     "prescribe",
     "simulate_batch",
     "prescribe_batch",
+    "assess",
+    "plan",
+    "Assessment",
+    "Plan",
+    "rehab",
     "read_table",
     "Table",
     "batch",

@@ -127,6 +127,28 @@ def _core_batch_seconds(
     atol: float = 1e-8,
 ) -> float: ...
 
+def _assess(
+    model: Model,
+    columns: List[str],
+    data: _F,
+    moment: Optional[_F] = None,
+    limits: Optional[str] = None,
+    injured: Optional[List[Tuple[str, float]]] = None,
+    max_moment: Optional[float] = None,
+) -> Dict[str, Any]: ...
+def _plan(
+    model: Model,
+    directions: List[str],
+    speed: float = 20.0,
+    max_range_deg: float = 60.0,
+    tolerance_deg: float = 0.25,
+    dt: float = 0.02,
+    limits: Optional[str] = None,
+    injured: Optional[List[Tuple[str, float]]] = None,
+    max_moment: Optional[float] = None,
+    progress: Optional[Callable[[int, int], Any]] = None,
+) -> Dict[str, Any]: ...
+
 def _read_table(path: str, max_input_mb: int = 256) -> Tuple[List[str], _F, Optional[bool]]: ...
 def _save_result(path: str, columns: List[str], data: _F) -> None: ...
 def simd_build() -> str: ...

@@ -71,12 +71,16 @@ impl LimitArgs {
         };
         if let Some(text) = &self.injured {
             for (name, f) in parse_injuries(text).map_err(|e| format!("--injured: {e}"))? {
-                limits.injure(&name, f).map_err(|e| format!("--injured: {e}"))?;
+                limits
+                    .injure(&name, f)
+                    .map_err(|e| format!("--injured: {e}"))?;
             }
         }
         if let Some(m) = self.max_moment {
             if !(m.is_finite() && m > 0.0) {
-                return Err(format!("--max-moment: must be a finite moment > 0 N·m, got {m}"));
+                return Err(format!(
+                    "--max-moment: must be a finite moment > 0 N·m, got {m}"
+                ));
             }
             limits.max_moment = Some(m);
         }
@@ -136,7 +140,10 @@ fn intervals_text(v: &[ankle_core::rehab::Interval]) -> String {
     if v.is_empty() {
         return "-".into();
     }
-    let s: Vec<String> = v.iter().map(|i| format!("{:.2}-{:.2}", i.start, i.end)).collect();
+    let s: Vec<String> = v
+        .iter()
+        .map(|i| format!("{:.2}-{:.2}", i.start, i.end))
+        .collect();
     s.join(" ")
 }
 
@@ -231,17 +238,35 @@ pub fn margin_figure(path: &Path, name: &str, a: &Assessment) -> Result<(), Stri
         dashed: true,
     });
     let title = format!("{name}: margin to each limit (below 0: exceeded)");
-    write_lines(path, &title, ("time (s)", "margin (1 - fraction of limit)"), &lines, (900, 560))
+    write_lines(
+        path,
+        &title,
+        ("time (s)", "margin (1 - fraction of limit)"),
+        &lines,
+        (900, 560),
+    )
 }
 
-fn write_outputs(dir: &Path, ranked: &[(String, Assessment)], inputs: &[PathBuf]) -> Result<(), String> {
+fn write_outputs(
+    dir: &Path,
+    ranked: &[(String, Assessment)],
+    inputs: &[PathBuf],
+) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", display(dir)))?;
     let mut csv = String::from("rank,trajectory,passes,margin,worst\n");
     let mut all = Vec::new();
     for (k, (name, a)) in ranked.iter().enumerate() {
-        csv += &format!("{},{name},{},{:.6},{}\n", k + 1, a.passes(), a.margin(), a.worst().0);
+        csv += &format!(
+            "{},{name},{},{:.6},{}\n",
+            k + 1,
+            a.passes(),
+            a.margin(),
+            a.worst().0
+        );
         all.push(assessment_json(name, a));
-        let stem = Path::new(name).file_stem().map_or("trajectory".into(), |s| s.to_string_lossy());
+        let stem = Path::new(name)
+            .file_stem()
+            .map_or("trajectory".into(), |s| s.to_string_lossy());
         let svg = dir.join(format!("{stem}_margin.svg"));
         if inputs.iter().any(|p| resolved(p) == resolved(&svg)) {
             return Err(format!("{}: would overwrite an input", display(&svg)));
@@ -284,7 +309,10 @@ pub fn run(args: &AssessArgs) -> ExitCode {
     ranked.sort_by(|a, b| a.1.margin().total_cmp(&b.1.margin()));
     if args.json {
         let all: Vec<Value> = ranked.iter().map(|(n, a)| assessment_json(n, a)).collect();
-        println!("{}", serde_json::to_string_pretty(&Value::Array(all)).unwrap_or_default());
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&Value::Array(all)).unwrap_or_default()
+        );
     } else {
         for (name, a) in &ranked {
             println!("{}", table_text(name, a));
@@ -292,7 +320,12 @@ pub fn run(args: &AssessArgs) -> ExitCode {
         println!("ranking (worst margin first):");
         for (k, (name, a)) in ranked.iter().enumerate() {
             let verdict = if a.passes() { "ok" } else { "EXCEEDED" };
-            println!("{:>3}. {name}  margin {:+.3}  {verdict}  (worst: {})", k + 1, a.margin(), a.worst().0);
+            println!(
+                "{:>3}. {name}  margin {:+.3}  {verdict}  (worst: {})",
+                k + 1,
+                a.margin(),
+                a.worst().0
+            );
         }
     }
     if let Some(dir) = &args.out {

@@ -125,14 +125,20 @@ fn figure(model: &Model, p: &Plan, path: &Path) -> Result<(), String> {
     write_lines(
         path,
         "Planned range against the physiological range",
-        ("inversion + / eversion - (deg)", "dorsiflexion + / plantarflexion - (deg)"),
+        (
+            "inversion + / eversion - (deg)",
+            "dorsiflexion + / plantarflexion - (deg)",
+        ),
         &lines,
         (760, 700),
     )
 }
 
 fn report(p: &Plan) {
-    eprintln!("{:<8} {:>10} {:>10} {:>14}  limited by", "direction", "amplitude", "reached", "physiological");
+    eprintln!(
+        "{:<8} {:>10} {:>10} {:>14}  limited by",
+        "direction", "amplitude", "reached", "physiological"
+    );
     for d in &p.directions {
         eprintln!(
             "{:<8} {:>9.2}° {:>9.2}° {:>13.1}°  {}",
@@ -143,7 +149,11 @@ fn report(p: &Plan) {
             d.limited_by
         );
     }
-    eprintln!("margin {:+.3} (worst: {})", p.assessment.margin(), p.assessment.worst().0);
+    eprintln!(
+        "margin {:+.3} (worst: {})",
+        p.assessment.margin(),
+        p.assessment.worst().0
+    );
 }
 
 pub fn run(args: &PlanArgs) -> ExitCode {
@@ -160,9 +170,14 @@ pub fn run(args: &PlanArgs) -> ExitCode {
     let svg_path = PathBuf::from(format!("{}.svg", stem.display()));
     let inputs = args.limits.limits.iter().chain(args.model.model.iter());
     if let Some(p) = inputs.into_iter().find(|p| {
-        [&args.output, &json_path, &svg_path].iter().any(|o| resolved(o) == resolved(p))
+        [&args.output, &json_path, &svg_path]
+            .iter()
+            .any(|o| resolved(o) == resolved(p))
     }) {
-        return usage(format!("{}: an output would overwrite this input", display(p)));
+        return usage(format!(
+            "{}: an output would overwrite this input",
+            display(p)
+        ));
     }
     let bar = !args.quiet && std::io::stderr().is_terminal();
     let progress = |done: usize, total: usize| {
@@ -171,7 +186,10 @@ pub fn run(args: &PlanArgs) -> ExitCode {
         }
     };
     if !args.quiet {
-        eprintln!("planning {} directions (each a bisection of trial runs)", opts.directions.len());
+        eprintln!(
+            "planning {} directions (each a bisection of trial runs)",
+            opts.directions.len()
+        );
     }
     let p = match plan(&model, &limits, &opts, &progress) {
         Ok(p) => p,

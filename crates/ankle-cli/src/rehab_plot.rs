@@ -79,22 +79,20 @@ pub fn write_lines(
             .map_err(|x| e(&x))?;
         for (i, l) in lines.iter().enumerate() {
             let style = PALETTE[i % PALETTE.len()].stroke_width(2);
-            let pts: Vec<(f64, f64)> = l
-                .x
-                .iter()
-                .zip(&l.y)
-                .filter(|(x, y)| x.is_finite() && y.is_finite())
-                .map(|(x, y)| (*x, *y))
-                .collect();
+            let pts: Vec<(f64, f64)> =
+                l.x.iter()
+                    .zip(&l.y)
+                    .filter(|(x, y)| x.is_finite() && y.is_finite())
+                    .map(|(x, y)| (*x, *y))
+                    .collect();
             let anno = if l.dashed {
                 chart.draw_series(DashedLineSeries::new(pts, 7, 4, style))
             } else {
                 chart.draw_series(LineSeries::new(pts, style))
             }
             .map_err(|x| e(&x))?;
-            anno.label(l.label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], style)
-            });
+            anno.label(l.label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
         }
         chart
             .configure_series_labels()

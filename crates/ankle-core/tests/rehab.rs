@@ -44,16 +44,29 @@ fn limits_file_replaces_named_ligaments_and_errors_name_the_field() {
     // A fraction mixes force and strain: the larger binds.
     assert!((cfl.fraction(1e6, 0.04) - 0.5).abs() < 1e-12);
     for (bad, field) in [
-        (r#"{"ligaments": {"XYZ": {"force": 3}}}"#, "limits.ligaments.XYZ"),
-        (r#"{"ligaments": {"CFL": {"force": -3}}}"#, "limits.ligaments.CFL.force"),
-        (r#"{"ligaments": {"CFL": {"stiffness": 3}}}"#, "limits.ligaments.CFL.stiffness"),
+        (
+            r#"{"ligaments": {"XYZ": {"force": 3}}}"#,
+            "limits.ligaments.XYZ",
+        ),
+        (
+            r#"{"ligaments": {"CFL": {"force": -3}}}"#,
+            "limits.ligaments.CFL.force",
+        ),
+        (
+            r#"{"ligaments": {"CFL": {"stiffness": 3}}}"#,
+            "limits.ligaments.CFL.stiffness",
+        ),
         (r#"{"ligaments": {"CFL": {}}}"#, "limits.ligaments.CFL"),
         (r#"{"max_moment": "big"}"#, "limits.max_moment"),
         (r#"{"safety": 3}"#, "limits.safety"),
         ("[1, 2]", "limits"),
         ("{", "limits"),
     ] {
-        assert_eq!(field_of(Limits::from_json(&m, bad).unwrap_err()), field, "{bad}");
+        assert_eq!(
+            field_of(Limits::from_json(&m, bad).unwrap_err()),
+            field,
+            "{bad}"
+        );
     }
 }
 
@@ -67,8 +80,14 @@ fn an_injury_scales_one_ligament_only() {
         let want = if a.name == "ATaFL" { 0.5 } else { 1.0 };
         assert_eq!(a.force.unwrap(), b.force.unwrap() * want, "{}", a.name);
     }
-    assert_eq!(field_of(l.injure("ATaFL", 1.5).unwrap_err()), "injured.ATaFL");
-    assert_eq!(field_of(l.injure("ATaFL", 0.0).unwrap_err()), "injured.ATaFL");
+    assert_eq!(
+        field_of(l.injure("ATaFL", 1.5).unwrap_err()),
+        "injured.ATaFL"
+    );
+    assert_eq!(
+        field_of(l.injure("ATaFL", 0.0).unwrap_err()),
+        "injured.ATaFL"
+    );
     assert_eq!(field_of(l.injure("nope", 0.5).unwrap_err()), "injured.nope");
 }
 
@@ -109,10 +128,17 @@ fn assessment_reports_peaks_fractions_and_exceedances_of_the_run() {
     let peak = f.iter().copied().fold(0.0, f64::max);
     let la = &a.ligaments[i];
     assert_eq!(la.peak_force, peak);
-    assert!(peak > 1.0, "the ATaFL is loaded in plantarflexion ({peak} N)");
+    assert!(
+        peak > 1.0,
+        "the ATaFL is loaded in plantarflexion ({peak} N)"
+    );
     // The peak is near the petal's tip (half its duration) and strain positive there.
     let tip = motion.times.last().unwrap() / 2.0;
-    assert!((la.peak_force_time - tip).abs() < 0.2 * tip, "{}", la.peak_force_time);
+    assert!(
+        (la.peak_force_time - tip).abs() < 0.2 * tip,
+        "{}",
+        la.peak_force_time
+    );
     assert!(la.peak_strain > 0.0);
     assert!((la.peak_fraction - peak / la.force_limit.unwrap()).abs() < 1e-12);
     // Required moments are assessed in prescribed mode.
@@ -121,7 +147,11 @@ fn assessment_reports_peaks_fractions_and_exceedances_of_the_run() {
     assert_eq!(a.moments.as_ref().unwrap().peak[0], mx_peak);
     // Halving the ATaFL's limit below the peak force makes it exceeded, around the tip.
     let mut tight = limits.clone();
-    tight.injure("ATaFL", 0.5 * la.force_limit.unwrap().min(peak) / la.force_limit.unwrap())
+    tight
+        .injure(
+            "ATaFL",
+            0.5 * la.force_limit.unwrap().min(peak) / la.force_limit.unwrap(),
+        )
         .unwrap();
     let (_, b) = assess(&m, &cand, &inputs, &motion.times, &opts, &tight).unwrap();
     let lb = &b.ligaments[i];
@@ -162,15 +192,26 @@ fn forward_mode_assesses_the_applied_moments() {
     // An inverting moment loads the lateral ligaments.
     let cfl = r.column("CFL.force").unwrap();
     let i = m.ligament_index("CFL").unwrap();
-    assert_eq!(a.ligaments[i].peak_force, cfl.iter().copied().fold(0.0, f64::max));
+    assert_eq!(
+        a.ligaments[i].peak_force,
+        cfl.iter().copied().fold(0.0, f64::max)
+    );
 }
 
 fn amplitude(p: &ankle_core::rehab::Plan, d: Direction) -> f64 {
-    p.directions.iter().find(|x| x.direction == d).unwrap().amplitude_deg
+    p.directions
+        .iter()
+        .find(|x| x.direction == d)
+        .unwrap()
+        .amplitude_deg
 }
 
 fn limited_by(p: &ankle_core::rehab::Plan, d: Direction) -> &str {
-    &p.directions.iter().find(|x| x.direction == d).unwrap().limited_by
+    &p.directions
+        .iter()
+        .find(|x| x.direction == d)
+        .unwrap()
+        .limited_by
 }
 
 /// The relative shrinkage of every direction from plan `p` to plan `q`.
@@ -218,7 +259,11 @@ fn planned_range_passes_assess_and_weakening_a_ligament_shrinks_its_direction() 
         let cand = Candidate::Motion(plan.motion.clone());
         let (_, a) = assess(&m, &cand, &inputs, &plan.motion.times, &sim, limits).unwrap();
         assert!(a.passes(), "the plan exceeds {:?}", a.worst());
-        assert!(a.margin() < 0.1, "the plan leaves margin {} unused", a.margin());
+        assert!(
+            a.margin() < 0.1,
+            "the plan leaves margin {} unused",
+            a.margin()
+        );
     };
     passes(&p, &healthy);
     assert_eq!(limited_by(&p, Direction::Pf), "ATaFL");
@@ -230,7 +275,11 @@ fn planned_range_passes_assess_and_weakening_a_ligament_shrinks_its_direction() 
         passes(&q, &injured);
         let shrink = shrinkage(&p, &q);
         let own = shrink.iter().find(|s| s.0 == direction).unwrap().1;
-        assert!(own > 0.1, "{name}: {} shrinks by {own:.3}", direction.name());
+        assert!(
+            own > 0.1,
+            "{name}: {} shrinks by {own:.3}",
+            direction.name()
+        );
         for (d, s) in shrink.iter().filter(|s| s.0 != direction) {
             assert!(*s < 0.25 * own, "{name}: {} shrinks {s:.3}", d.name());
         }
@@ -254,12 +303,18 @@ fn plan_rejects_limits_exceeded_at_neutral_and_bad_options() {
         speed_deg_s: 0.0,
         ..PlanOptions::default()
     };
-    assert_eq!(field_of(plan(&m, &healthy, &bad, &|_, _| {}).unwrap_err()), "speed");
+    assert_eq!(
+        field_of(plan(&m, &healthy, &bad, &|_, _| {}).unwrap_err()),
+        "speed"
+    );
     let none = PlanOptions {
         directions: vec![],
         ..PlanOptions::default()
     };
-    assert_eq!(field_of(plan(&m, &healthy, &none, &|_, _| {}).unwrap_err()), "directions");
+    assert_eq!(
+        field_of(plan(&m, &healthy, &none, &|_, _| {}).unwrap_err()),
+        "directions"
+    );
     assert!(Direction::parse("inv+pf").unwrap() == Direction::PfInv);
     assert_eq!(field_of(Direction::parse("up").unwrap_err()), "directions");
 }

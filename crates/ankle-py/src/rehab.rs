@@ -3,9 +3,7 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use ankle_core::rehab::{
-    assess_table, plan, Assessment, Direction, Interval, Limits, PlanOptions,
-};
+use ankle_core::rehab::{assess_table, plan, Assessment, Direction, Interval, Limits, PlanOptions};
 use ankle_core::AnkleError;
 use numpy::{IntoPyArray, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -30,7 +28,10 @@ fn limits_of(
     }
     if let Some(m) = max_moment {
         if !(m.is_finite() && m > 0.0) {
-            return Err(AnkleError::input("max_moment", format!("must be finite and > 0, got {m}")));
+            return Err(AnkleError::input(
+                "max_moment",
+                format!("must be finite and > 0, got {m}"),
+            ));
         }
         l.max_moment = Some(m);
     }
@@ -96,14 +97,20 @@ fn _assess<'py>(
     let m = &model.inner;
     let err = |e| to_py(py, e);
     if data.shape()[1] != columns.len() {
-        return Err(err(AnkleError::input("data", "has a column count other than columns'")));
+        return Err(err(AnkleError::input(
+            "data",
+            "has a column count other than columns'",
+        )));
     }
     let flat = data.as_slice()?.to_vec();
     let applied: Option<Vec<[f64; 3]>> = match moment {
         None => None,
-        Some(a) if a.shape()[1] == 3 => {
-            Some(a.as_slice()?.chunks_exact(3).map(|r| [r[0], r[1], r[2]]).collect())
-        }
+        Some(a) if a.shape()[1] == 3 => Some(
+            a.as_slice()?
+                .chunks_exact(3)
+                .map(|r| [r[0], r[1], r[2]])
+                .collect(),
+        ),
         Some(a) => {
             let msg = format!("has {} columns, expected 3 (x, y, z)", a.shape()[1]);
             return Err(err(AnkleError::input("moment", msg)));

@@ -19,7 +19,13 @@ fn rehab_example(name: &str) -> PathBuf {
 #[test]
 fn documented_examples_run() {
     let doc = fs::read_to_string(root().join("docs/rehab.md")).unwrap();
-    let block = doc.split("```sh").nth(1).unwrap().split("```").next().unwrap();
+    let block = doc
+        .split("```sh")
+        .nth(1)
+        .unwrap()
+        .split("```")
+        .next()
+        .unwrap();
     let dir = tempfile::tempdir().unwrap();
     let data = root().join("data");
     let mut ran = 0;
@@ -32,7 +38,11 @@ fn documented_examples_run() {
                 None => a.to_string(),
             })
             .collect();
-        let out = ankle().args(&args).current_dir(dir.path()).output().unwrap();
+        let out = ankle()
+            .args(&args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
         let code = out.status.code().unwrap();
         let text = String::from_utf8_lossy(&out.stderr);
         assert!(code == 0 || code == 1, "{line}: exit {code}\n{text}");
@@ -52,22 +62,33 @@ fn documented_examples_run() {
 #[test]
 fn exceeded_limits_exit_1_and_rank_worst_first() {
     let dir = tempfile::tempdir().unwrap();
-    let pf_inv = rehab_example("pf_inversion.csv");
+    let pf = rehab_example("plantarflexion.csv");
     let gentle = rehab_example("gentle_flexion.csv");
     let out = ankle()
-        .args(["assess", "--injured", "ATaFL=0.1", "--out"])
+        .args(["assess", "--injured", "ATaFL=0.5", "--out"])
         .arg(dir.path())
         .arg(&gentle)
-        .arg(&pf_inv)
+        .arg(&pf)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let ranking = fs::read_to_string(dir.path().join("ranking.csv")).unwrap();
     let rows: Vec<&str> = ranking.lines().skip(1).collect();
-    assert!(rows[0].contains("pf_inversion") && rows[0].contains(",false,"), "{ranking}");
+    assert!(
+        rows[0].contains("plantarflexion") && rows[0].contains(",false,"),
+        "{ranking}"
+    );
     assert!(rows[0].ends_with(",ATaFL"), "{ranking}");
-    assert!(rows[1].contains("gentle_flexion") && rows[1].contains(",true,"), "{ranking}");
-    let svg = fs::read_to_string(dir.path().join("pf_inversion_margin.svg")).unwrap();
+    assert!(
+        rows[1].contains("gentle_flexion") && rows[1].contains(",true,"),
+        "{ranking}"
+    );
+    let svg = fs::read_to_string(dir.path().join("plantarflexion_margin.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("ATaFL"));
     let json: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(dir.path().join("assessment.json")).unwrap())
@@ -80,7 +101,7 @@ fn exceeded_limits_exit_1_and_rank_worst_first() {
         .unwrap()
         .clone();
     let limit = lig["force_limit"].as_f64().unwrap();
-    assert!((limit - 0.1 * 138.9 / 4.0).abs() < 1e-9);
+    assert!((limit - 0.5 * 138.9 / 4.0).abs() < 1e-9);
     assert!(lig["peak_force"].as_f64().unwrap() > limit);
     assert!(!lig["exceeded"].as_array().unwrap().is_empty());
 }
@@ -89,13 +110,29 @@ fn exceeded_limits_exit_1_and_rank_worst_first() {
 fn bad_input_exits_2_naming_it() {
     let dir = tempfile::tempdir().unwrap();
     let gentle = rehab_example("gentle_flexion.csv");
-    let bad_limits = write(dir.path(), "limits.json", r#"{"ligaments": {"ACL": {"force": 3}}}"#);
+    let bad_limits = write(
+        dir.path(),
+        "limits.json",
+        r#"{"ligaments": {"ACL": {"force": 3}}}"#,
+    );
     let bad_csv = write(dir.path(), "bad.csv", "time,qa\n0,0\n1,zz\n");
     let cases: Vec<(Vec<std::ffi::OsString>, &str)> = vec![
-        (vec!["--injured".into(), "ATaFL=2".into(), gentle.clone().into()], "injured.ATaFL"),
-        (vec!["--injured".into(), "ATaFL".into(), gentle.clone().into()], "NAME=FRACTION"),
-        (vec!["--limits".into(), bad_limits.into(), gentle.clone().into()], "ACL"),
-        (vec!["--max-moment".into(), "-1".into(), gentle.clone().into()], "--max-moment"),
+        (
+            vec!["--injured".into(), "ATaFL=2".into(), gentle.clone().into()],
+            "injured.ATaFL",
+        ),
+        (
+            vec!["--injured".into(), "ATaFL".into(), gentle.clone().into()],
+            "NAME=FRACTION",
+        ),
+        (
+            vec!["--limits".into(), bad_limits.into(), gentle.clone().into()],
+            "ACL",
+        ),
+        (
+            vec!["--max-moment=-1".into(), gentle.clone().into()],
+            "--max-moment",
+        ),
         (vec![bad_csv.into()], "bad.csv:3"),
         (vec![dir.path().join("missing.csv").into()], "missing.csv"),
     ];
@@ -117,12 +154,25 @@ fn bad_input_exits_2_naming_it() {
 #[test]
 fn forward_moments_are_assessed_against_the_robot_limit() {
     let traj = rehab_example("robot_moments.csv");
-    let ok = ankle().arg("assess").arg(&traj).args(["--json", "--max-moment", "5"]).output();
+    let ok = ankle()
+        .arg("assess")
+        .arg(&traj)
+        .args(["--json", "--max-moment", "5"])
+        .output();
     let ok = ok.unwrap();
-    assert_eq!(ok.status.code(), Some(0), "{}", String::from_utf8_lossy(&ok.stderr));
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&ok.stdout).unwrap();
     assert!((v[0]["moments"]["peak"][1].as_f64().unwrap() - 3.0).abs() < 1e-12);
-    let over = ankle().arg("assess").arg(&traj).args(["--max-moment", "2.5"]).output();
+    let over = ankle()
+        .arg("assess")
+        .arg(&traj)
+        .args(["--max-moment", "2.5"])
+        .output();
     let over = over.unwrap();
     assert_eq!(over.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&over.stdout).contains("worst: moment"));

@@ -159,13 +159,20 @@ pub fn assess_table(
     }
     let times = need(columns, data, "time")?;
     let (qa, qs) = (need(columns, data, "qa")?, need(columns, data, "qs")?);
-    let poses: Vec<_> = qa.iter().zip(&qs).map(|(a, s)| pose(model, *a, *s)).collect();
+    let poses: Vec<_> = qa
+        .iter()
+        .zip(&qs)
+        .map(|(a, s)| pose(model, *a, *s))
+        .collect();
     let mut ligaments = Vec::with_capacity(model.n_ligaments());
     for (lig, limit) in model.ligaments.iter().zip(&limits.ligaments) {
         let force = need(columns, data, &format!("{}.force", lig.name))?;
         let strain: Vec<f64> = poses
             .iter()
-            .map(|p| lig.params.strain(path::evaluate(&lig.path, p, &model.reference_point).length))
+            .map(|p| {
+                lig.params
+                    .strain(path::evaluate(&lig.path, p, &model.reference_point).length)
+            })
             .collect();
         let fraction: Vec<f64> = force
             .iter()
@@ -278,6 +285,12 @@ pub fn assess(
             (r, Some(rows))
         }
     };
-    let a = assess_table(model, &result.columns, &result.data, applied.as_deref(), limits)?;
+    let a = assess_table(
+        model,
+        &result.columns,
+        &result.data,
+        applied.as_deref(),
+        limits,
+    )?;
     Ok((result, a))
 }

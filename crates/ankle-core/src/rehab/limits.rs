@@ -90,9 +90,8 @@ impl Limits {
     /// {"force": 30}, "CFL": {"strain": 0.1}}}`; every key optional. A ligament entry
     /// replaces that ligament's default limit; the others keep failure load / safety factor.
     pub fn from_json(model: &Model, text: &str) -> Result<Limits> {
-        let v: Value = serde_json::from_str(text).map_err(|e| {
-            AnkleError::input("limits", format!("not valid JSON: {e}"))
-        })?;
+        let v: Value = serde_json::from_str(text)
+            .map_err(|e| AnkleError::input("limits", format!("not valid JSON: {e}")))?;
         let Some(obj) = v.as_object() else {
             return Err(AnkleError::input("limits", "must be a JSON object"));
         };
@@ -117,7 +116,10 @@ impl Limits {
             return Ok(limits);
         };
         let Some(ligs) = ligs.as_object() else {
-            return Err(AnkleError::input("limits.ligaments", "must be a JSON object"));
+            return Err(AnkleError::input(
+                "limits.ligaments",
+                "must be a JSON object",
+            ));
         };
         for (name, entry) in ligs {
             limits.replace(name, entry)?;
@@ -133,7 +135,10 @@ impl Limits {
                 let names: Vec<&str> = self.ligaments.iter().map(|l| l.name.as_str()).collect();
                 AnkleError::input(
                     field,
-                    format!("no ligament \"{name}\" in the model (it has {})", names.join(", ")),
+                    format!(
+                        "no ligament \"{name}\" in the model (it has {})",
+                        names.join(", ")
+                    ),
                 )
             })
     }
@@ -142,7 +147,10 @@ impl Limits {
         let field = format!("limits.ligaments.{name}");
         let i = self.index(name, &field)?;
         let Some(obj) = entry.as_object() else {
-            return Err(AnkleError::input(field, "must be an object with force and/or strain"));
+            return Err(AnkleError::input(
+                field,
+                "must be an object with force and/or strain",
+            ));
         };
         if let Some(k) = obj.keys().find(|k| *k != "force" && *k != "strain") {
             return Err(AnkleError::input(
@@ -186,7 +194,11 @@ impl Limits {
     /// Checks that the limits name the model's ligaments in its order.
     pub fn check_model(&self, model: &Model) -> Result<()> {
         let same = self.ligaments.len() == model.n_ligaments()
-            && self.ligaments.iter().zip(&model.ligaments).all(|(a, b)| a.name == b.name);
+            && self
+                .ligaments
+                .iter()
+                .zip(&model.ligaments)
+                .all(|(a, b)| a.name == b.name);
         if same {
             Ok(())
         } else {

@@ -65,7 +65,10 @@ impl Direction {
                 let names: Vec<&str> = Direction::ALL.iter().map(|d| d.name()).collect();
                 AnkleError::input(
                     "directions",
-                    format!("\"{s}\" is not a direction (expected one of {})", names.join(", ")),
+                    format!(
+                        "\"{s}\" is not a direction (expected one of {})",
+                        names.join(", ")
+                    ),
                 )
             })
     }
@@ -138,13 +141,20 @@ impl PlanOptions {
     /// Trial runs of a plan, at most: per direction one at the bound and the bisection's,
     /// then the whole rosette once (more only if it must shrink).
     pub fn trial_runs(&self) -> usize {
-        let per = 1 + (self.max_amplitude_deg / self.tolerance_deg).log2().ceil().max(0.0) as usize;
+        let per = 1
+            + (self.max_amplitude_deg / self.tolerance_deg)
+                .log2()
+                .ceil()
+                .max(0.0) as usize;
         self.directions.len() * per + 1
     }
 
     fn validate(&self) -> Result<()> {
         if self.directions.is_empty() {
-            return Err(AnkleError::input("directions", "needs at least one direction"));
+            return Err(AnkleError::input(
+                "directions",
+                "needs at least one direction",
+            ));
         }
         for (field, v, lo) in [
             ("speed", self.speed_deg_s, 0.0),
@@ -153,7 +163,10 @@ impl PlanOptions {
             ("dt", self.dt, 0.0),
         ] {
             if !(v.is_finite() && v > lo) {
-                return Err(AnkleError::input(field, format!("must be finite and > 0, got {v}")));
+                return Err(AnkleError::input(
+                    field,
+                    format!("must be finite and > 0, got {v}"),
+                ));
             }
         }
         Ok(())
@@ -258,7 +271,6 @@ fn search(
     Ok((lo, limited_by))
 }
 
-
 /// Plan the largest-range rosette through `opts.directions` that keeps `limits`.
 /// `progress(done, total)` is called after every trial run (from worker threads).
 pub fn plan(
@@ -273,7 +285,10 @@ pub fn plan(
     if !neutral.passes() {
         return Err(AnkleError::input(
             "limits",
-            format!("exceeded at neutral already ({}); no range is safe", neutral.worst().0),
+            format!(
+                "exceeded at neutral already ({}); no range is safe",
+                neutral.worst().0
+            ),
         ));
     }
     let total = opts.trial_runs();
@@ -284,8 +299,12 @@ pub fn plan(
         .par_iter()
         .map(|&d| search(model, d, limits, opts, &tick))
         .collect::<Result<_>>()?;
-    let mut petals: Vec<(Direction, f64)> =
-        opts.directions.iter().zip(&found).map(|(d, f)| (*d, f.0)).collect();
+    let mut petals: Vec<(Direction, f64)> = opts
+        .directions
+        .iter()
+        .zip(&found)
+        .map(|(d, f)| (*d, f.0))
+        .collect();
     // Petals in series carry a little viscoelastic memory: shrink all until the whole passes.
     for _ in 0..20 {
         let motion = rosette(&petals, opts.speed_deg_s, opts.dt);

@@ -1,0 +1,125 @@
+"""ankle.assess and ankle.plan: the Python results equal the core's physics (peaks of the run's
+columns, the default limits), errors name the input, and the plan passes assess."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import ankle
+
+
+def _petal(t_end: float, qa_deg: float, qs_deg: float, n: int = 41):
+    t = np.linspace(0.0, t_end, n)
+    tau = t / t_end
+    p = 64.0 * (tau * (1.0 - tau)) ** 3
+    return t, np.radians(qa_deg * p), np.radians(qs_deg * p)
+
+
+@pytest.fixture(scope="module")
+def plantarflexion(model):
+    t, qa, qs = _petal(6.0, -36.0, 0.0)
+    return ankle.prescribe(model, t, qa=qa, qs=qs)
+
+
+def test_assess_reports_the_runs_peaks_against_the_default_limits(model, plantarflexion):
+    a = ankle.assess(model, plantarflexion)
+    at = a["ATaFL"]
+    f = plantarflexion["ATaFL.force"]
+    assert at.peak_force == f.max()
+    assert at.peak_force_time == plantarflexion.time[int(np.argmax(f))]
+    assert at.force_limit == pytest.approx(138.9 / 4.0)
+    np.testing.assert_allclose(at.fraction, f / at.force_limit)
+    assert a.passes and at.exceeded == []
+    mx = np.abs(plantarflexion["required_moment_x"]).max()
+    assert a.moments is not None and a.moments["peak"][0] == mx
+    assert a.margin == pytest.approx(1.0 - max(x.peak_fraction for x in a.ligaments))
+
+
+def test_injury_and_limits_mapping_make_the_atafl_exceed(model, plantarflexion):
+    a = ankle.assess(model, plantarflexion, injured={"ATaFL": 0.5})
+    assert not a.passes and a.worst == "ATaFL"
+    (start, end), = a["ATaFL"].exceeded
+    assert start < 3.0 < end  # around the petal's tip at half its 6 s
+    b = ankle.assess(model, plantarflexion, limits={"ligaments": {"ATaFL": {"strain": 0.05}}})
+    assert b["ATaFL"].force_limit is None and b["ATaFL"].strain_limit == 0.05
+    assert b["ATaFL"].peak_strain > 0.05 and not b.passes
+    c = ankle.assess(model, plantarflexion, max_moment=0.5)
+    assert c.worst == "moment" and c.moments is not None and c.moments["exceeded"]
+
+
+def test_limits_file_path(model, plantarflexion, tmp_path):
+    p = tmp_path / "limits.json"
+    p.write_text(json.dumps({"safety_factor": 2}))
+    a = ankle.assess(model, plantarflexion, limits=p)
+    assert a["CFL"].force_limit == pytest.approx(345.7 / 2.0)
+
+
+def test_forward_run_assesses_the_applied_moment(model):
+    t = np.linspace(0.0, 1.0, 21)
+    mom = np.zeros((t.size, 3))
+    mom[:, 1] = 3.0 * t
+    r = ankle.simulate(model, t, moment=mom)
+    a = ankle.assess(model, r, moment=mom, max_moment=2.0)
+    assert a.moments is not None and a.moments["peak"][1] == pytest.approx(3.0)
+    (start, end), = a.moments["exceeded"]
+    assert start == pytest.approx(2.0 / 3.0) and end == 1.0
+    assert ankle.assess(model, r).moments is None
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"injured": {"ATaFL": 1.5}}, "injured.ATaFL"),
+        ({"injured": {"ACL": 0.5}}, "injured.ACL"),
+        ({"limits": {"ligaments": {"CFL": {"force": -1}}}}, "limits.ligaments.CFL.force"),
+        ({"limits": {"typo": 1}}, "limits.typo"),
+        ({"max_moment": 0.0}, "max_moment"),
+        ({"moment": np.zeros((3, 2))}, "moment"),
+    ],
+)
+def test_bad_input_names_the_field(model, plantarflexion, kwargs, field):
+    with pytest.raises(ankle.InputError, match=field.replace(".", r"\.")):
+        ankle.assess(model, plantarflexion, **kwargs)
+
+
+def test_assess_needs_a_result(model):
+    with pytest.raises(ankle.InputError, match="SimulationResult"):
+        ankle.assess(model, np.zeros((3, 3)))  # type: ignore[arg-type]
+
+
+def test_plan_passes_assess_and_reports_progress(model, tmp_path):
+    seen = []
+    p = ankle.plan(model, ["df", "pf"], tolerance_deg=1.0, dt=0.05,
+                   progress=lambda done, total: seen.append((done, total)))
+    assert seen[-1][0] == seen[-1][1] and len(seen) >= 2
+    assert p.assessment.passes
+    r = ankle.prescribe(model, p.time, qa=p.qa, qs=p.qs)
+    again = ankle.assess(model, r)
+    assert again.passes and again.margin == pytest.approx(p.assessment.margin)
+    assert [d["direction"] for d in p.directions] == ["df", "pf"]
+    assert {d["limited_by"] for d in p.directions} == {"PTaFL", "ATaFL"}
+    weak = ankle.plan(model, "df,pf", injured={"ATaFL": 0.5}, tolerance_deg=1.0, dt=0.05)
+    assert weak.amplitude("pf") < 0.9 * p.amplitude("pf")
+    assert weak.amplitude("df") == pytest.approx(p.amplitude("df"), abs=1.0)
+    path = tmp_path / "plan.csv"
+    p.save(path)
+    t = ankle.read_table(path)
+    np.testing.assert_array_equal(t["qa"], p.qa)
+
+
+def test_plan_bad_direction(model):
+    with pytest.raises(ankle.InputError, match="directions"):
+        ankle.plan(model, ["up"])
+
+
+def test_plots(model, plantarflexion):
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    ax = ankle.assess(model, plantarflexion).plot()
+    assert len(ax.lines) == len(model.ligament_names) + 1
+    p = ankle.plan(model, ["pf"], tolerance_deg=2.0, dt=0.05)
+    assert len(p.plot(model).lines) == 2
