@@ -98,8 +98,8 @@ pub fn exceeded_intervals(times: &[f64], values: &[f64]) -> Vec<Interval> {
     };
     let mut out = Vec::new();
     let mut start: Option<f64> = None;
-    for k in 0..values.len() {
-        let over = values[k] > 1.0;
+    for (k, v) in values.iter().enumerate() {
+        let over = *v > 1.0;
         match (over, start) {
             (true, None) => start = Some(if k == 0 { times[0] } else { cross(k) }),
             (false, Some(s)) => {
