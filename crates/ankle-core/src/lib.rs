@@ -16,6 +16,7 @@ pub mod cpu;
 pub mod dynamics;
 pub mod error;
 pub mod experiments;
+pub mod fit;
 pub mod force;
 pub mod inputs;
 pub mod integrate;
