@@ -123,3 +123,38 @@ def test_plots(model, plantarflexion):
     assert len(ax.lines) == len(model.ligament_names) + 1
     p = ankle.plan(model, ["pf"], tolerance_deg=2.0, dt=0.05)
     assert len(p.plot(model).lines) == 2
+
+
+def _axis_of(r):
+    """Unit rotation axis of a rotation matrix (its skew part)."""
+    v = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    return v / np.linalg.norm(v)
+
+
+def test_fit_kinematics_recovers_the_models_axes_within_the_standard_errors(model):
+    rng = np.random.default_rng(7)
+    n = 60
+    t = np.arange(n) / n * 2 * np.pi
+    qa, qs = np.radians(25) * np.sin(t), np.radians(15) * np.sin(2 * t + 0.5)
+    euler = model.euler_xyz(qa, qs) + rng.normal(0, np.radians(0.3), (n, 3))
+    markers = model.foot_pose(qa, qs)[:, :3, 3] + rng.normal(0, 0.5e-3, (n, 3))
+    fit = ankle.fit.kinematics(model, euler=euler, markers=markers)
+    r0 = model.foot_pose(0.0, 0.0)[:3, :3]
+    truth = _axis_of(model.foot_pose(0.3, 0.0)[:3, :3] @ r0.T)
+    u = np.array(fit["ankle"]["direction"])
+    off = np.degrees(np.arccos(min(1.0, abs(u @ truth))))
+    se = np.hypot(*fit["ankle"]["angles_se_deg"])
+    assert off < 3 * se and se < 2.0
+    assert fit["rms_rotation_deg"] < 0.6 and 0.3 < fit["rms_marker_mm"] < 0.7
+    np.testing.assert_allclose(fit["qa"], qa, atol=np.radians(2.0))
+
+
+def test_fit_kinematics_names_the_unidentifiable_axis(model):
+    t = np.linspace(0, 2 * np.pi, 30)
+    euler = model.euler_xyz(np.radians(20) * np.sin(t), 0 * t)
+    with pytest.raises(ankle.NumericalError, match="unidentifiable.*subtalar axis"):
+        ankle.fit.kinematics(model, euler=euler)
+    with pytest.raises(ankle.InputError, match="too few poses"):
+        ankle.fit.kinematics(model, euler=euler[:3])
+    with pytest.raises(ankle.InputError, match="exactly one"):
+        ankle.fit.kinematics(model)

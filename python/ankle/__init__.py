@@ -7,7 +7,8 @@
 
 Submodules: :mod:`ankle.curves` (element curves), :mod:`ankle.batch` (many trajectories in
 parallel: :func:`simulate_batch`, :func:`prescribe_batch`), :mod:`ankle.rehab` (:func:`assess`
-a trajectory against ligament limits, :func:`plan` the largest safe range), :mod:`ankle.plot` (matplotlib
+a trajectory against ligament limits, :func:`plan` the largest safe range), :mod:`ankle.fit` (a subject's parameters from
+measurements), :mod:`ankle.plot` (matplotlib
 helpers; ``pip install ankle[plot]``) and :mod:`ankle.dask` (batches over a
 ``dask.distributed`` cluster; ``pip install ankle[dask]``). The optional ones are imported on
 first use (``ankle.plot``) so ``import ankle`` never needs matplotlib or dask.
@@ -23,7 +24,7 @@ from . import _cpu
 
 _cpu.check()  # before anything loads the compiled module: name a missing CPU feature
 
-from . import batch, curves, files, rehab
+from . import batch, curves, files, fit, rehab
 from ._ankle import Model, __version__, _simd_env_error, simd_build
 from .batch import BatchResult, prescribe_batch, simulate_batch
 from .errors import (
@@ -51,6 +52,7 @@ __all__ = [
     "Assessment",
     "Plan",
     "rehab",
+    "fit",
     "read_table",
     "Table",
     "batch",

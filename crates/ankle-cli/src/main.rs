@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 mod args;
 mod assess_cmd;
 mod batch;
+mod fit_cmd;
 mod kinematics_cmd;
 mod manifest;
 mod model_cmd;
@@ -74,6 +75,9 @@ enum Command {
     /// Plan the largest-range rosette trajectory that keeps every ligament under its limit.
     #[command(after_help = PLAN_HELP)]
     Plan(plan_cmd::PlanArgs),
+    /// Identify a subject's parameters from measurements (least squares, standard errors).
+    #[command(subcommand)]
+    Fit(fit_cmd::FitCommand),
     Reproduce {
         /// Output directory (created if missing).
         #[arg(long, default_value = "results")]
@@ -199,6 +203,7 @@ fn main() -> ExitCode {
         Command::Batch(args) => return batch::run(&args),
         Command::Assess(args) => return assess_cmd::run(&args),
         Command::Plan(args) => return plan_cmd::run(&args),
+        Command::Fit(cmd) => return fit_cmd::run(&cmd),
         Command::Model(ModelCommand::Show { model }) => model_cmd::show(&model),
         Command::Model(ModelCommand::Validate { file }) => model_cmd::validate(&file),
         Command::Model(ModelCommand::ImportOsim {

@@ -26,7 +26,11 @@ impl Noise {
 }
 
 fn direction(gamma: f64, beta: f64) -> Vector3<f64> {
-    Vector3::new(gamma.cos() * beta.cos(), gamma.sin() * beta.cos(), -beta.sin())
+    Vector3::new(
+        gamma.cos() * beta.cos(),
+        gamma.sin() * beta.cos(),
+        -beta.sin(),
+    )
 }
 
 fn angles(u: &Vector3<f64>) -> [f64; 2] {
@@ -81,7 +85,10 @@ fn recovers_both_axes_and_their_positions_within_the_standard_errors() {
         let want = angles(&t.axis).map(f64::to_degrees);
         for i in 0..2 {
             let (got, se) = (axis.angles_deg[i], axis.angles_se_deg[i]);
-            eprintln!("axis {k} angle {i}: {got:.3}° truth {:.3}° SE {se:.3}°", want[i]);
+            eprintln!(
+                "axis {k} angle {i}: {got:.3}° truth {:.3}° SE {se:.3}°",
+                want[i]
+            );
             assert!((got - want[i]).abs() < 3.0 * se, "axis {k} angle {i}");
             assert!(se > 0.0 && se < 3.0, "SE {se}°");
         }
@@ -90,10 +97,17 @@ fn recovers_both_axes_and_their_positions_within_the_standard_errors() {
         let off = (p - t.axis * t.axis.dot(&p)).norm() * 1e3;
         let se = axis.point_se_mm.unwrap();
         eprintln!("axis {k}: point off the true axis by {off:.3} mm, SE {se:?} mm");
-        assert!(off < 3.0 * (se[0] * se[0] + se[1] * se[1]).sqrt(), "axis {k} point");
+        assert!(
+            off < 3.0 * (se[0] * se[0] + se[1] * se[1]).sqrt(),
+            "axis {k} point"
+        );
         assert!(se[0] < 5.0 && se[1] < 5.0);
     }
-    assert!((fit.rms_rotation_deg - 0.3).abs() < 0.1, "{}", fit.rms_rotation_deg);
+    assert!(
+        (fit.rms_rotation_deg - 0.3).abs() < 0.1,
+        "{}",
+        fit.rms_rotation_deg
+    );
     assert!((fit.rms_marker_mm.unwrap() - 0.5).abs() < 0.15);
 }
 
@@ -106,7 +120,10 @@ fn rotations_alone_give_the_directions() {
     assert!(fit.ankle.point.is_none());
     let err = fit.subtalar.direction.angle(&truth[1].axis).to_degrees();
     let se = fit.subtalar.angles_se_deg;
-    assert!(err < 3.0 * (se[0] * se[0] + se[1] * se[1]).sqrt(), "{err}° off, SE {se:?}");
+    assert!(
+        err < 3.0 * (se[0] * se[0] + se[1] * se[1]).sqrt(),
+        "{err}° off, SE {se:?}"
+    );
 }
 
 #[test]
@@ -115,7 +132,10 @@ fn degenerate_data_names_what_is_unidentifiable() {
     let truth = truth(&m);
     let ankle_only = poses(&truth, 40, 0.0, 0.1f64.to_radians(), Some(0.3e-3));
     let e = fit_kinematics(&m, &ankle_only).unwrap_err().to_string();
-    assert!(e.contains("unidentifiable") && e.contains("subtalar axis"), "{e}");
+    assert!(
+        e.contains("unidentifiable") && e.contains("subtalar axis"),
+        "{e}"
+    );
     let few = poses(&truth, 4, 15.0, 0.1f64.to_radians(), None);
     let e = fit_kinematics(&m, &few).unwrap_err().to_string();
     assert!(e.contains("too few poses"), "{e}");

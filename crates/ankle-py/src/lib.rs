@@ -476,6 +476,7 @@ fn _ankle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_test_panic, m)?)?;
     sim::register(m)?;
     rehab::register(m)?;
+    rehab::register_fit(m)?;
     curves::register(m)?;
     batch::register(m)?;
     reproduce::register(m)?;

@@ -198,3 +198,79 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_plan, m)?)?;
     Ok(())
 }
+
+/// The joint axes from foot poses; see `ankle.fit.kinematics`.
+#[pyfunction]
+#[pyo3(signature = (model, rotations, markers=None))]
+fn _fit_kinematics<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    rotations: numpy::PyReadonlyArray3<'py, f64>,
+    markers: Option<PyReadonlyArray2<'py, f64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use ankle_core::fit::{fit_kinematics, FittedAxis, PoseData};
+    use nalgebra::{Matrix3, Vector3};
+    let err = |e| to_py(py, e);
+    let shape = rotations.shape().to_vec();
+    if shape[1..] != [3, 3] {
+        let msg = format!("has shape {shape:?}, expected (n_poses, 3, 3)");
+        return Err(err(AnkleError::input("rotations", msg)));
+    }
+    let rot: Vec<Matrix3<f64>> = rotations
+        .as_slice()?
+        .chunks_exact(9)
+        .map(Matrix3::from_row_slice)
+        .collect();
+    let markers = match markers {
+        None => None,
+        Some(a) if a.shape() == [shape[0], 3] => Some(
+            a.as_slice()?
+                .chunks_exact(3)
+                .map(|r| Vector3::new(r[0], r[1], r[2]))
+                .collect(),
+        ),
+        Some(a) => {
+            let msg = format!("has shape {:?}, expected ({}, 3)", a.shape(), shape[0]);
+            return Err(err(AnkleError::input("markers", msg)));
+        }
+    };
+    let data = PoseData {
+        rotations: rot,
+        markers,
+    };
+    let m = &model.inner;
+    let f = shielded(py, || py.detach(|| fit_kinematics(m, &data)).map_err(err))?;
+    let axis = |a: &FittedAxis| -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item(
+            "direction",
+            [a.direction.x, a.direction.y, a.direction.z].to_vec(),
+        )?;
+        d.set_item("angles_deg", a.angles_deg.to_vec())?;
+        d.set_item("angles_se_deg", a.angles_se_deg.to_vec())?;
+        d.set_item("point", a.point.map(|p| vec![p.x, p.y, p.z]))?;
+        d.set_item("point_se_mm", a.point_se_mm.map(|s| s.to_vec()))?;
+        Ok(d)
+    };
+    let d = PyDict::new(py);
+    d.set_item("ankle", axis(&f.ankle)?)?;
+    d.set_item("subtalar", axis(&f.subtalar)?)?;
+    d.set_item(
+        "marker_neutral",
+        f.marker_neutral.map(|(p, _)| vec![p.x, p.y, p.z]),
+    )?;
+    d.set_item(
+        "marker_neutral_se_mm",
+        f.marker_neutral.map(|(_, s)| s.to_vec()),
+    )?;
+    d.set_item("qa", f.qa.clone().into_pyarray(py))?;
+    d.set_item("qs", f.qs.clone().into_pyarray(py))?;
+    d.set_item("rms_rotation_deg", f.rms_rotation_deg)?;
+    d.set_item("rms_marker_mm", f.rms_marker_mm)?;
+    d.set_item("iterations", f.iterations)?;
+    Ok(d)
+}
+
+pub fn register_fit(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(_fit_kinematics, m)?)
+}

@@ -177,3 +177,62 @@ fn forward_moments_are_assessed_against_the_robot_limit() {
     assert_eq!(over.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&over.stdout).contains("worst: moment"));
 }
+
+#[test]
+fn fit_kinematics_reports_axes_and_names_degenerate_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_json = dir.path().join("axes.json");
+    let out = ankle()
+        .args(["fit", "kinematics"])
+        .arg(rehab_example("foot_poses.csv"))
+        .arg("-o")
+        .arg(&out_json)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(&out_json).unwrap()).unwrap();
+    // The shipped poses are the default model's: its ankle axis (0.9791, -0.1050, -0.1740).
+    let d: Vec<f64> = v["ankle"]["direction"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let dot = d[0] * 0.979_126_32 - d[1] * 0.105_013_55 - d[2] * 0.174_022_45;
+    let off = dot.clamp(-1.0, 1.0).acos().to_degrees();
+    let se = v["ankle"]["azimuth_se_deg"]
+        .as_f64()
+        .unwrap()
+        .hypot(v["ankle"]["elevation_se_deg"].as_f64().unwrap());
+    assert!(off < 3.0 * se && se < 2.0, "{off}° off, SE {se}°");
+    // The ankle alone: the subtalar axis is unidentifiable (exit 1, named).
+    let mut text = String::from("time,euler_x_deg,euler_y_deg,euler_z_deg\n");
+    for k in 0..20 {
+        text += &format!("{k},{:.4},0.8,0.3\n", 20.0 * (k as f64 * 0.3).sin());
+    }
+    let flat = write(dir.path(), "flat.csv", &text);
+    let out = ankle()
+        .args(["fit", "kinematics"])
+        .arg(&flat)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("unidentifiable") && err.contains("subtalar"),
+        "{err}"
+    );
+    let out = ankle()
+        .args(["fit", "kinematics"])
+        .arg(rehab_example("plantarflexion.csv"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("euler_x"));
+}

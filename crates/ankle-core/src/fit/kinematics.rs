@@ -53,7 +53,11 @@ pub const MIN_JOINT_RANGE_DEG: f64 = 2.0;
 pub const MAX_FRAMES: usize = 2000;
 
 fn direction(gamma: f64, beta: f64) -> Vector3<f64> {
-    Vector3::new(gamma.cos() * beta.cos(), gamma.sin() * beta.cos(), -beta.sin())
+    Vector3::new(
+        gamma.cos() * beta.cos(),
+        gamma.sin() * beta.cos(),
+        -beta.sin(),
+    )
 }
 
 fn angles(u: &Vector3<f64>) -> [f64; 2] {
@@ -62,7 +66,11 @@ fn angles(u: &Vector3<f64>) -> [f64; 2] {
 
 /// Two unit vectors across `u`.
 fn across(u: &Vector3<f64>) -> [Vector3<f64>; 2] {
-    let t = if u.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let t = if u.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let e1 = u.cross(&t).normalize();
     [e1, u.cross(&e1)]
 }
@@ -138,17 +146,26 @@ fn check(data: &PoseData) -> Result<usize> {
         ));
     }
     if n > MAX_FRAMES {
-        return Err(AnkleError::input("poses", format!("{n} poses, at most {MAX_FRAMES}")));
+        return Err(AnkleError::input(
+            "poses",
+            format!("{n} poses, at most {MAX_FRAMES}"),
+        ));
     }
     if let Some(m) = &data.markers {
         if m.len() != n {
-            return Err(AnkleError::input("markers", format!("{} for {n} poses", m.len())));
+            return Err(AnkleError::input(
+                "markers",
+                format!("{} for {n} poses", m.len()),
+            ));
         }
     }
     for (k, r) in data.rotations.iter().enumerate() {
         let orthonormal = (r.transpose() * r - Matrix3::identity()).norm() < 1e-6;
         if !(r.iter().all(|v| v.is_finite()) && orthonormal && r.determinant() > 0.0) {
-            return Err(AnkleError::input(format!("poses[{k}]"), "not a rotation matrix"));
+            return Err(AnkleError::input(
+                format!("poses[{k}]"),
+                "not a rotation matrix",
+            ));
         }
     }
     Ok(n)
@@ -219,9 +236,13 @@ fn group_rms(r: &DVector<f64>, markers: bool) -> (f64, Option<f64>) {
 }
 
 fn check_ranges(x: &DVector<f64>, lay: &Layout) -> Result<()> {
-    for (j, name, motion) in [(0, "ankle", "dorsi-/plantarflexion"), (1, "subtalar", "inversion-eversion")] {
+    for (j, name, motion) in [
+        (0, "ankle", "dorsi-/plantarflexion"),
+        (1, "subtalar", "inversion-eversion"),
+    ] {
         let q: Vec<f64> = (0..lay.frames).map(|k| x[lay.head() + 2 * k + j]).collect();
-        let range = q.iter().copied().fold(f64::MIN, f64::max) - q.iter().copied().fold(f64::MAX, f64::min);
+        let range =
+            q.iter().copied().fold(f64::MIN, f64::max) - q.iter().copied().fold(f64::MAX, f64::min);
         if range.to_degrees() < MIN_JOINT_RANGE_DEG {
             return Err(AnkleError::Numerical {
                 what: "kinematic fit".into(),
@@ -243,7 +264,9 @@ fn finish(lay: &Layout, s: &super::lm::LeastSquares, w: [f64; 2]) -> Result<Kine
         angles_deg: [s.x[2 * k].to_degrees(), s.x[2 * k + 1].to_degrees()],
         angles_se_deg: [se[2 * k].to_degrees(), se[2 * k + 1].to_degrees()],
         point: lay.markers.then_some(joints[k].origin),
-        point_se_mm: lay.markers.then(|| [se[4 + 2 * k] * 1e3, se[5 + 2 * k] * 1e3]),
+        point_se_mm: lay
+            .markers
+            .then(|| [se[4 + 2 * k] * 1e3, se[5 + 2 * k] * 1e3]),
     };
     let n = lay.frames;
     let (rot, mk) = group_rms(&s.residual, lay.markers);

@@ -51,7 +51,10 @@ pub fn levenberg_marquardt(
         ));
     }
     if r.iter().any(|v| !v.is_finite()) {
-        return Err(AnkleError::input("data", "the model gives non-finite residuals at the start"));
+        return Err(AnkleError::input(
+            "data",
+            "the model gives non-finite residuals at the start",
+        ));
     }
     let mut cost = r.norm_squared();
     let mut lambda = 1e-3;
@@ -73,7 +76,8 @@ pub fn levenberg_marquardt(
         let rt = f(&trial);
         let ct = rt.norm_squared();
         if ct.is_finite() && ct < cost {
-            let done = (cost - ct) <= 1e-14 * cost.max(1e-300) || step.norm() <= 1e-12 * (1.0 + x.norm());
+            let done =
+                (cost - ct) <= 1e-14 * cost.max(1e-300) || step.norm() <= 1e-12 * (1.0 + x.norm());
             x = trial;
             r = rt;
             cost = ct;
@@ -135,5 +139,7 @@ fn standard_errors(
             what: "fit".into(),
             message: "unidentifiable: singular normal equations".into(),
         })?;
-    Ok(DVector::from_fn(n, |i, _| (s2 * cov[(i, i)]).sqrt() / scale[i]))
+    Ok(DVector::from_fn(n, |i, _| {
+        (s2 * cov[(i, i)]).sqrt() / scale[i]
+    }))
 }

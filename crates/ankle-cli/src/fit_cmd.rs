@@ -1,0 +1,176 @@
+//! `ankle fit kinematics POSES`: the two joint axes identified from measured foot poses
+//! (docs/rehab.md, "Identifying a subject").
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use ankle_core::fit::{fit_kinematics, FittedAxis, KinematicFit, PoseData};
+use ankle_core::model::rotation_from_euler_xyz;
+use ankle_core::Model;
+use nalgebra::Vector3;
+use serde_json::json;
+
+use crate::args::{EXIT_FAILED, EXIT_USAGE};
+use crate::io_csv::{display, Table};
+use crate::output::write_atomic;
+use crate::paths::resolved;
+use crate::tables::read_table;
+use crate::ModelArgs;
+
+#[derive(clap::Subcommand, Clone, Debug)]
+pub enum FitCommand {
+    /// Both joint axes (directions; positions too with a marker) from foot poses: CSV or
+    /// .sto with euler_x/y/z[_deg] (the foot's rotation from neutral, anatomical axes) and
+    /// optionally marker_x/y/z (m, model axes: one point fixed to the foot).
+    #[command(
+        after_help = "Example:\n  ankle fit kinematics data/examples/rehab/foot_poses.csv -o axes.json"
+    )]
+    Kinematics {
+        poses: PathBuf,
+        /// Write the fit (every parameter, its standard error, the joint angles) as JSON.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// The initial guess's model (its axes start the search).
+        #[command(flatten)]
+        model: ModelArgs,
+    },
+}
+
+fn column(t: &Table, base: &str) -> Option<(usize, f64)> {
+    let deg = t.in_degrees.unwrap_or(false);
+    if let Some(c) = t.column_index(&format!("{base}_deg")) {
+        return Some((c, 1f64.to_radians()));
+    }
+    let is_angle = base.starts_with("euler");
+    t.column_index(base).map(|c| {
+        (
+            c,
+            if is_angle && deg {
+                1f64.to_radians()
+            } else {
+                1.0
+            },
+        )
+    })
+}
+
+fn poses_of(model: &Model, t: &Table) -> Result<PoseData, String> {
+    let need = |b: &str| {
+        column(t, b)
+            .ok_or_else(|| format!("{}:{}: no column {b} (or {b}_deg)", t.source, t.header_line))
+    };
+    let eu = [need("euler_x")?, need("euler_y")?, need("euler_z")?];
+    let s = model.anatomical_sign;
+    let rotations = t
+        .rows
+        .iter()
+        .map(|r| {
+            let e = [0, 1, 2].map(|i| r[eu[i].0] * eu[i].1);
+            *rotation_from_euler_xyz([e[0] * s.x, e[1] * s.y, e[2] * s.z]).matrix()
+        })
+        .collect();
+    let mk = ["marker_x", "marker_y", "marker_z"].map(|b| t.column_index(b));
+    let markers = match mk {
+        [Some(x), Some(y), Some(z)] => Some(
+            t.rows
+                .iter()
+                .map(|r| Vector3::new(r[x], r[y], r[z]))
+                .collect(),
+        ),
+        [None, None, None] => None,
+        _ => {
+            return Err(format!(
+                "{}: marker_x, marker_y and marker_z go together",
+                t.source
+            ))
+        }
+    };
+    Ok(PoseData { rotations, markers })
+}
+
+fn axis_text(name: &str, a: &FittedAxis) -> String {
+    let mut s = format!(
+        "{name:<9} azimuth {:8.3}° ± {:.3}°  elevation {:8.3}° ± {:.3}°",
+        a.angles_deg[0], a.angles_se_deg[0], a.angles_deg[1], a.angles_se_deg[1]
+    );
+    if let (Some(p), Some(se)) = (a.point, a.point_se_mm) {
+        s += &format!(
+            "  point ({:.2}, {:.2}, {:.2}) mm ± ({:.2}, {:.2}) mm across the axis",
+            p.x * 1e3,
+            p.y * 1e3,
+            p.z * 1e3,
+            se[0],
+            se[1]
+        );
+    }
+    s
+}
+
+fn fit_json(f: &KinematicFit) -> String {
+    let axis = |a: &FittedAxis| {
+        json!({"direction": [a.direction.x, a.direction.y, a.direction.z],
+            "azimuth_deg": a.angles_deg[0], "azimuth_se_deg": a.angles_se_deg[0],
+            "elevation_deg": a.angles_deg[1], "elevation_se_deg": a.angles_se_deg[1],
+            "point_m": a.point.map(|p| [p.x, p.y, p.z]), "point_se_mm": a.point_se_mm})
+    };
+    let v = json!({"ankle": axis(&f.ankle), "subtalar": axis(&f.subtalar),
+        "marker_neutral_m": f.marker_neutral.map(|(p, _)| [p.x, p.y, p.z]),
+        "marker_neutral_se_mm": f.marker_neutral.map(|(_, se)| se),
+        "rms_rotation_deg": f.rms_rotation_deg, "rms_marker_mm": f.rms_marker_mm,
+        "iterations": f.iterations, "qa": f.qa, "qs": f.qs});
+    serde_json::to_string_pretty(&v).unwrap_or_default()
+}
+
+pub fn run(cmd: &FitCommand) -> ExitCode {
+    let FitCommand::Kinematics {
+        poses,
+        output,
+        model,
+    } = cmd;
+    let usage = |e: String| {
+        eprintln!("error: {e}");
+        ExitCode::from(EXIT_USAGE)
+    };
+    let m = match model.load() {
+        Ok(m) => m,
+        Err(e) => return usage(e.to_string()),
+    };
+    if output
+        .as_ref()
+        .is_some_and(|o| resolved(o) == resolved(poses))
+    {
+        return usage(format!(
+            "{}: the output would overwrite the poses",
+            display(poses)
+        ));
+    }
+    let data = match read_table(poses).and_then(|t| poses_of(&m, &t)) {
+        Ok(d) => d,
+        Err(e) => return usage(e),
+    };
+    let fit = match fit_kinematics(&m, &data) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: {}: {e}", display(poses));
+            return ExitCode::from(EXIT_FAILED);
+        }
+    };
+    println!("{}", axis_text("ankle", &fit.ankle));
+    println!("{}", axis_text("subtalar", &fit.subtalar));
+    let marker = fit
+        .rms_marker_mm
+        .map_or(String::new(), |m| format!(", marker {m:.3} mm"));
+    println!(
+        "residual RMS: rotation {:.3}°{marker}; {} poses, {} iterations",
+        fit.rms_rotation_deg,
+        fit.qa.len(),
+        fit.iterations
+    );
+    if let Some(o) = output {
+        if let Err(e) = write_atomic(o, &fit_json(&fit)) {
+            eprintln!("error: {e}");
+            return ExitCode::from(EXIT_FAILED);
+        }
+    }
+    ExitCode::SUCCESS
+}

@@ -1,0 +1,56 @@
+"""Identifying a subject's parameters from measurements (docs/rehab.md, "Identifying a
+subject"): :func:`kinematics`, the two joint axes from foot poses."""
+
+from __future__ import annotations
+
+from typing import Any, Dict, Optional
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _ankle
+from .errors import InputError
+from .simulation import _f64
+
+__all__ = ["kinematics"]
+
+
+def kinematics(
+    model: _ankle.Model,
+    euler: Optional[ArrayLike] = None,
+    rotations: Optional[ArrayLike] = None,
+    markers: Optional[ArrayLike] = None,
+) -> Dict[str, Any]:
+    """Both joint axes from measured foot poses by Levenberg–Marquardt, as ``ankle fit
+    kinematics``: the foot's rotation from neutral per pose, as anatomical XYZ ``euler`` angles
+    ``(n, 3)`` (rad, the ``euler_*`` columns of a result) or ``rotations`` ``(n, 3, 3)`` in the
+    model's axes; ``markers`` ``(n, 3)`` (m, model axes), one point fixed to the foot, add the
+    axes' positions. ``model``'s axes start the search.
+
+    Returns a dict: ``ankle`` and ``subtalar`` (``direction``, ``angles_deg`` azimuth and
+    elevation, ``angles_se_deg``, and with markers ``point`` (m) and ``point_se_mm`` across the
+    axis), ``marker_neutral``, ``qa``/``qs`` per pose (rad), ``rms_rotation_deg``,
+    ``rms_marker_mm``. Too few poses, or a motion that leaves an axis undetermined, raise
+    ``ankle.NumericalError``/``InputError`` naming what is unidentifiable.
+    """
+    if (euler is None) == (rotations is None):
+        raise InputError("input `poses`: give exactly one of euler or rotations")
+    if euler is not None:
+        e = _f64(euler, 2, "euler")
+        assert e is not None
+        if e.ndim != 2 or e.shape[1] != 3:
+            raise InputError(f"input `euler`: has shape {e.shape}, expected (n, 3)")
+        sign = np.array([1.0, 1.0, 1.0]) if model.side == "right" else np.array([1.0, -1.0, -1.0])
+        x, y, z = (e * sign).T
+        cx, sx, cy, sy, cz, sz = np.cos(x), np.sin(x), np.cos(y), np.sin(y), np.cos(z), np.sin(z)
+        # Rx(x) Ry(y) Rz(z), as the model's Euler angles are defined.
+        r: Optional[NDArray[np.float64]] = np.empty((len(e), 3, 3))
+        assert r is not None
+        r[:, 0] = np.stack([cy * cz, -cy * sz, sy], axis=1)
+        r[:, 1] = np.stack([sx * sy * cz + cx * sz, -sx * sy * sz + cx * cz, -sx * cy], axis=1)
+        r[:, 2] = np.stack([-cx * sy * cz + sx * sz, cx * sy * sz + sx * cz, cx * cy], axis=1)
+    else:
+        r = _f64(rotations, 3, "rotations")
+        assert r is not None
+    mk = _f64(markers, 2, "markers")
+    return _ankle._fit_kinematics(model, np.ascontiguousarray(r), mk)
