@@ -9,6 +9,18 @@ pub(super) fn write_active(
     a: &active::ActiveResult,
     md: &mut String,
 ) -> Result<(), AnkleError> {
+    write_motions_csv(out, a)?;
+    write_figure(out, a)?;
+    write_method(md);
+    write_leverage_table(md, a);
+    write_groups(md, a);
+    check_table(md, &a.checks);
+    write_deviations(md, a);
+    Ok(())
+}
+
+/// `active_motions.csv`: every case's and the baseline's Euler angles over time.
+fn write_motions_csv(out: &Path, a: &active::ActiveResult) -> Result<(), AnkleError> {
     let mut header = vec!["time".to_string()];
     let mut cols = vec![a.baseline.time.clone()];
     for c in a.cases.iter().chain(std::iter::once(&a.baseline)) {
@@ -22,7 +34,11 @@ pub(super) fn write_active(
             cols.push(c.euler.iter().map(|e| e[i].to_degrees()).collect());
         }
     }
-    csv(&out.join("active_motions.csv"), &header, &cols)?;
+    csv(&out.join("active_motions.csv"), &header, &cols)
+}
+
+/// `active_motions.svg`: one panel per case, against the run without excitation.
+fn write_figure(out: &Path, a: &active::ActiveResult) -> Result<(), AnkleError> {
     let axes = ["X (dorsiflexion +)", "Y (inversion +)", "Z (adduction +)"];
     let panels: Vec<Panel> = a
         .cases
@@ -65,7 +81,10 @@ pub(super) fn write_active(
         &panels,
         3,
         (560, 420),
-    )?;
+    )
+}
+
+fn write_method(md: &mut String) {
     let cfg = active::ActiveConfig::default();
     let _ = writeln!(md, "## 2. Active motions (paper Fig. 4)\n");
     let _ = writeln!(
@@ -91,6 +110,10 @@ pub(super) fn write_active(
         active::CLEAR_ARM * 1e3,
         active::SMALL_SAGITTAL_ARM * 1e3
     );
+}
+
+/// Each muscle's moment arms at neutral and the cases it is in.
+fn write_leverage_table(md: &mut String, a: &active::ActiveResult) {
     md.push_str("| muscle | r ankle (mm) | r subtalar (mm) | moment/N x, y, z (mm) | Euler arms X, Y, Z (mm) | in cases |\n|---|---|---|---|---|---|\n");
     for l in &a.leverage {
         let cases: Vec<&str> = a
@@ -116,6 +139,10 @@ pub(super) fn write_active(
             cases.join(" ")
         );
     }
+}
+
+/// The rule behind each case's muscle group, and where each run ends.
+fn write_groups(md: &mut String, a: &active::ActiveResult) {
     md.push_str("\nGroups:\n\n");
     for (r, c) in a.rules.iter().zip(&a.cases) {
         let end = end_euler_deg(&c.euler);
@@ -138,7 +165,10 @@ pub(super) fn write_active(
         md,
         "![Experiment 2](active_motions.svg)\n\nData: `active_motions.csv`.\n"
     );
-    check_table(md, &a.checks);
+}
+
+/// "Known deviations": why a case can move the foot the other way.
+fn write_deviations(md: &mut String, a: &active::ActiveResult) {
     let fails: Vec<&Check> = a.checks.iter().filter(|c| !c.passed).collect();
     if !fails.is_empty() {
         md.push_str("**Known deviations.**\n\n");
@@ -154,5 +184,4 @@ pub(super) fn write_active(
         }
         md.push('\n');
     }
-    Ok(())
 }

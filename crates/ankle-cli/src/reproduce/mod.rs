@@ -218,6 +218,7 @@ fn h(names: &[&str]) -> Vec<String> {
 }
 
 /// Run all experiments and write the results into `out`.
+/// Run all experiments and write the results into `out`.
 pub fn run_with(args: &ModelArgs, out: &Path, opts: &Options) -> Result<(), AnkleError> {
     let model = args.load()?;
     // The knee-60° comparison needs the same model with the gastrocnemius moved: available for
@@ -228,20 +229,7 @@ pub fn run_with(args: &ModelArgs, out: &Path, opts: &Options) -> Result<(), Ankl
     } else {
         None
     };
-    let trial_text;
-    let (trial_src, synthetic) = match &opts.trial {
-        Some(p) => {
-            trial_text = ankle_core::text::read_text(p, crate::max_input_bytes())?;
-            (p.display().to_string(), false)
-        }
-        None => {
-            trial_text = SYNTHETIC_TRIAL.to_string();
-            (
-                "data/examples/robot_trial_synthetic.csv (embedded)".to_string(),
-                true,
-            )
-        }
-    };
+    let (trial_text, trial_src, synthetic) = trial_text(opts)?;
     let trial = robot_trial::Trial::from_csv(&trial_text, &trial_src)?;
     std::fs::create_dir_all(out).map_err(io_err(out))?;
     let total = Instant::now();
@@ -252,8 +240,64 @@ pub fn run_with(args: &ModelArgs, out: &Path, opts: &Options) -> Result<(), Ankl
         t: Instant::now(),
     };
     let run_opts = RunOptions::default();
-    let mut md = String::new();
+    let mut body = String::new();
     let mut all: Vec<(String, Check)> = Vec::new();
+    let mut tag = |exp: &str, checks: &[Check]| {
+        all.extend(checks.iter().map(|c| (exp.to_string(), c.clone())));
+    };
+
+    pr.start("passive moment-displacement");
+    let p = passive::run(&model, knee60.as_ref(), &passive::PassiveConfig::default())?;
+    write_passive(out, &p, &mut body)?;
+    tag("1 passive", &p.checks);
+    pr.done();
+
+    pr.start("active motions");
+    let a = active::run(&model, &active::ActiveConfig::default())?;
+    write_active(out, &a, &mut body)?;
+    tag("2 active", &a.checks);
+    pr.done();
+
+    pr.start("ligament tensions along supination");
+    let s = supination::run(&model, &supination::SupinationConfig::default())?;
+    write_supination(out, &s, &mut body)?;
+    tag("3 supination", &s.checks);
+    pr.done();
+
+    pr.start("robot-trial comparison");
+    let syn_cfg = robot_trial::SyntheticConfig::default();
+    let r = robot_trial::run(&model, &trial, &run_opts, synthetic.then_some(&syn_cfg))?;
+    write_robot(out, &r, &trial_src, synthetic, &mut body)?;
+    tag("4 robot trial", &r.checks);
+    pr.done();
+
+    pr.start("ligament loads against cadaver data");
+    let l = ligament_loads::run(&model, &ligament_loads::LoadsConfig::default())?;
+    write_loads(out, &l, &mut body)?;
+    tag("5 ligament loads", &l.checks);
+    pr.done();
+
+    // The header, the summary at the top, then each experiment's section.
+    let mut md = header(&model, args, &run_opts);
+    md.push_str(&summary(&all, total.elapsed().as_secs_f64()));
+    md.push_str(&body);
+    let report = out.join("report.md");
+    write(&report, &md)?;
+    if !opts.quiet {
+        eprintln!(
+            "{} of {} checks pass; wrote {} ({:.1} s)",
+            all.iter().filter(|(_, c)| c.passed).count(),
+            all.len(),
+            report.display(),
+            total.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
+
+/// The report's title and what produced it.
+fn header(model: &Model, args: &ModelArgs, run_opts: &RunOptions) -> String {
+    let mut md = String::new();
     let _ = writeln!(md, "# Reproduction of Jamwal et al. (2017), Figs 3-6\n");
     let _ = writeln!(
         md,
@@ -266,7 +310,7 @@ pub fn run_with(args: &ModelArgs, out: &Path, opts: &Options) -> Result<(), Ankl
         } else {
             "right"
         },
-        passive::knee_angle_deg(&model),
+        passive::knee_angle_deg(model),
         match &args.model {
             Some(p) => format!(" from `{}`", p.display()),
             None => " (embedded default)".into(),
@@ -277,62 +321,27 @@ pub fn run_with(args: &ModelArgs, out: &Path, opts: &Options) -> Result<(), Ankl
         env!("CARGO_PKG_NAME"),
         env!("CARGO_PKG_VERSION"),
     );
-    let summary_at = md.len();
-    let mut body = String::new();
+    md
+}
 
-    // 1. Passive.
-    pr.start("passive moment-displacement");
-    let p = passive::run(&model, knee60.as_ref(), &passive::PassiveConfig::default())?;
-    write_passive(out, &p, &mut body)?;
-    all.extend(
-        p.checks
-            .iter()
-            .map(|c| ("1 passive".to_string(), c.clone())),
-    );
-    pr.done();
+/// The robot trial's text, where it comes from, and whether it is the embedded synthetic one.
+fn trial_text(opts: &Options) -> Result<(String, String, bool), AnkleError> {
+    Ok(match &opts.trial {
+        Some(p) => (
+            ankle_core::text::read_text(p, crate::max_input_bytes())?,
+            p.display().to_string(),
+            false,
+        ),
+        None => (
+            SYNTHETIC_TRIAL.to_string(),
+            "data/examples/robot_trial_synthetic.csv (embedded)".to_string(),
+            true,
+        ),
+    })
+}
 
-    // 2. Active.
-    pr.start("active motions");
-    let a = active::run(&model, &active::ActiveConfig::default())?;
-    write_active(out, &a, &mut body)?;
-    all.extend(a.checks.iter().map(|c| ("2 active".to_string(), c.clone())));
-    pr.done();
-
-    // 3. Supination.
-    pr.start("ligament tensions along supination");
-    let s = supination::run(&model, &supination::SupinationConfig::default())?;
-    write_supination(out, &s, &mut body)?;
-    all.extend(
-        s.checks
-            .iter()
-            .map(|c| ("3 supination".to_string(), c.clone())),
-    );
-    pr.done();
-
-    // 4. Robot trial.
-    pr.start("robot-trial comparison");
-    let syn_cfg = robot_trial::SyntheticConfig::default();
-    let r = robot_trial::run(&model, &trial, &run_opts, synthetic.then_some(&syn_cfg))?;
-    write_robot(out, &r, &trial_src, synthetic, &mut body)?;
-    all.extend(
-        r.checks
-            .iter()
-            .map(|c| ("4 robot trial".to_string(), c.clone())),
-    );
-    pr.done();
-
-    // 5. Ligament loads.
-    pr.start("ligament loads against cadaver data");
-    let l = ligament_loads::run(&model, &ligament_loads::LoadsConfig::default())?;
-    write_loads(out, &l, &mut body)?;
-    all.extend(
-        l.checks
-            .iter()
-            .map(|c| ("5 ligament loads".to_string(), c.clone())),
-    );
-    pr.done();
-
-    // Summary at the top.
+/// The report's summary: the counts, and each failing check with its criterion.
+fn summary(all: &[(String, Check)], seconds: f64) -> String {
     let failed: Vec<&(String, Check)> = all.iter().filter(|(_, c)| !c.passed).collect();
     let mut sum = String::new();
     let _ = writeln!(
@@ -340,11 +349,10 @@ pub fn run_with(args: &ModelArgs, out: &Path, opts: &Options) -> Result<(), Ankl
         "## Summary\n\n**{} of {} checks pass** ({}). Validation checks compare with data the \
          model was not built from; calibration checks with data a model value was set from \
          (they confirm the build); consistency checks compare the model with itself. Failures \
-         are findings about the model, not tuned away. Total run time {:.1} s.\n",
+         are findings about the model, not tuned away. Total run time {seconds:.1} s.\n",
         all.len() - failed.len(),
         all.len(),
-        kind_counts(&all),
-        total.elapsed().as_secs_f64()
+        kind_counts(all),
     );
     if !failed.is_empty() {
         sum.push_str("Failing checks (known deviations; each is discussed in its section):\n\n");
@@ -360,20 +368,7 @@ pub fn run_with(args: &ModelArgs, out: &Path, opts: &Options) -> Result<(), Ankl
         }
         sum.push('\n');
     }
-    md.insert_str(summary_at, &sum);
-    md.push_str(&body);
-    let report = out.join("report.md");
-    write(&report, &md)?;
-    if !opts.quiet {
-        eprintln!(
-            "{} of {} checks pass; wrote {} ({:.1} s)",
-            all.len() - failed.len(),
-            all.len(),
-            report.display(),
-            total.elapsed().as_secs_f64()
-        );
-    }
-    Ok(())
+    sum
 }
 
 /// "validation 20 of 22, calibration 2 of 2, consistency 15 of 15".

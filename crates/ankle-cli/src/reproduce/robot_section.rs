@@ -11,6 +11,19 @@ pub(super) fn write_robot(
     synthetic: bool,
     md: &mut String,
 ) -> Result<(), AnkleError> {
+    write_csv(out, r)?;
+    write_figure(out, r, synthetic)?;
+    write_method(md, r, src, synthetic);
+    if !r.checks.is_empty() {
+        check_table(md, &r.checks);
+    }
+    Ok(())
+}
+
+const AXES: [&str; 3] = ["X (dorsiflexion +)", "Y (inversion +)", "Z (adduction +)"];
+
+/// `robot_trial.csv`: the trial's moments, measured and model Euler angles.
+fn write_csv(out: &Path, r: &robot_trial::RobotTrialResult) -> Result<(), AnkleError> {
     let header = h(&[
         "time",
         "moment_x",
@@ -33,8 +46,16 @@ pub(super) fn write_robot(
     for i in 0..3 {
         cols.push(r.model_deg.iter().map(|m| m[i]).collect());
     }
-    csv(&out.join("robot_trial.csv"), &header, &cols)?;
-    let ax = ["X (dorsiflexion +)", "Y (inversion +)", "Z (adduction +)"];
+    csv(&out.join("robot_trial.csv"), &header, &cols)
+}
+
+/// `robot_trial.svg`: model against measured angles, and the applied moments.
+fn write_figure(
+    out: &Path,
+    r: &robot_trial::RobotTrialResult,
+    synthetic: bool,
+) -> Result<(), AnkleError> {
+    let ax = AXES;
     let mut pa = Panel::new(
         "(a) Foot orientation: measured (dashed) and model (solid)",
         "time (s)",
@@ -86,7 +107,12 @@ pub(super) fn write_robot(
         &[pa, pb],
         1,
         (1000, 430),
-    )?;
+    )
+}
+
+/// The section's method, its RMSE table and the figure link.
+fn write_method(md: &mut String, r: &robot_trial::RobotTrialResult, src: &str, synthetic: bool) {
+    let ax = AXES;
     let _ = writeln!(md, "## 4. Robot-trial comparison (paper Fig. 6)\n");
     let _ = writeln!(
         md,
@@ -119,8 +145,4 @@ pub(super) fn write_robot(
         md,
         "\n![Experiment 4](robot_trial.svg)\n\nData: `robot_trial.csv`.\n"
     );
-    if !r.checks.is_empty() {
-        check_table(md, &r.checks);
-    }
-    Ok(())
 }

@@ -9,6 +9,18 @@ pub(super) fn write_supination(
     s: &supination::SupinationResult,
     md: &mut String,
 ) -> Result<(), AnkleError> {
+    write_csv(out, s)?;
+    write_figure(out, s)?;
+    write_method(md, s);
+    write_tension_table(md, s);
+    check_table(md, &s.checks);
+    write_findings(md, s);
+    Ok(())
+}
+
+/// `supination_ligaments.csv`: target and reached orientation, joint angles, required
+/// moments and every ligament's tension over time.
+fn write_csv(out: &Path, s: &supination::SupinationResult) -> Result<(), AnkleError> {
     let mut header = h(&[
         "time",
         "target_x_deg",
@@ -39,7 +51,11 @@ pub(super) fn write_supination(
         header.push(format!("{n}_force"));
         cols.push(f.clone());
     }
-    csv(&out.join("supination_ligaments.csv"), &header, &cols)?;
+    csv(&out.join("supination_ligaments.csv"), &header, &cols)
+}
+
+/// `supination_ligaments.svg`: (a) tensions, (b) orientation against the target.
+fn write_figure(out: &Path, s: &supination::SupinationResult) -> Result<(), AnkleError> {
     let mut pa = Panel::new(
         "(a) Ligament tensions (lateral ligaments solid, others dashed)",
         "time (s)",
@@ -82,7 +98,10 @@ pub(super) fn write_supination(
         &[pa, pb],
         2,
         (760, 540),
-    )?;
+    )
+}
+
+fn write_method(md: &mut String, s: &supination::SupinationResult) {
     let cfg = supination::SupinationConfig::default();
     let end = end_euler_deg(&s.euler);
     let _ = writeln!(
@@ -114,6 +133,10 @@ pub(super) fn write_supination(
         end[1],
         end[2]
     );
+}
+
+/// Each ligament's group, peak tension and tension at the end.
+fn write_tension_table(md: &mut String, s: &supination::SupinationResult) {
     md.push_str(
         "| ligament | group | peak tension (N) | tension at end (N) |\n|---|---|---|---|\n",
     );
@@ -136,7 +159,10 @@ pub(super) fn write_supination(
         md,
         "\n![Experiment 3](supination_ligaments.svg)\n\nData: `supination_ligaments.csv`.\n"
     );
-    check_table(md, &s.checks);
+}
+
+/// A ligament that reaches the force cap is named.
+fn write_findings(md: &mut String, s: &supination::SupinationResult) {
     let capped: Vec<&String> = s
         .ligament_names
         .iter()
@@ -154,5 +180,4 @@ pub(super) fn write_supination(
             capped.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
         );
     }
-    Ok(())
 }
