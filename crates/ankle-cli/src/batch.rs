@@ -199,15 +199,7 @@ pub fn run(args: &BatchArgs) -> ExitCode {
     if let Err(e) = check_writes(args, &planned, &summary_path) {
         return usage(e);
     }
-    // More threads than trajectories or cores would only idle (and a million would not start).
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let threads = args
-        .threads
-        .unwrap_or(cores)
-        .min(cores)
-        .min(planned.len())
-        .max(1);
-    let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+    let pool = match thread_pool(args.threads, planned.len()) {
         Ok(p) => p,
         Err(e) => return usage(format!("--threads: {e}")),
     };
@@ -263,6 +255,17 @@ pub fn run(args: &BatchArgs) -> ExitCode {
         &log,
         stop.load(Ordering::SeqCst),
     )
+}
+
+/// A pool of the asked threads, capped: more threads than trajectories or cores would only
+/// idle (and a million would not start).
+fn thread_pool(asked: Option<usize>, jobs: usize) -> Result<rayon::ThreadPool, String> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = asked.unwrap_or(cores).min(cores).min(jobs).max(1);
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| e.to_string())
 }
 
 /// A flag Ctrl-C raises: once, the batch finishes what is in flight and writes the summary;
