@@ -67,10 +67,6 @@ enum Command {
     /// input and a summary (exit code 1 if any failed, 130 if interrupted).
     #[command(after_help = BATCH_HELP)]
     Batch(batch::BatchArgs),
-    /// Run the paper's experiments on the model and write CSVs, figures and report.md.
-    #[command(
-        after_help = "Example:\n  ankle reproduce --out results\n  ankle reproduce --out results --trial my_trial.csv"
-    )]
     /// Assess trajectories against ligament and robot limits: peaks, margins, intervals over
     /// the limit, a ranking (exit code 0 all limits hold, 1 one exceeded, 2 bad input).
     #[command(after_help = ASSESS_HELP)]
@@ -79,8 +75,15 @@ enum Command {
     #[command(after_help = PLAN_HELP)]
     Plan(plan_cmd::PlanArgs),
     /// Identify a subject's parameters from measurements (least squares, standard errors).
-    #[command(subcommand)]
+    #[command(
+        subcommand,
+        after_help = "Example:\n  ankle fit kinematics data/examples/rehab/foot_poses.csv -o axes.json"
+    )]
     Fit(fit_cmd::FitCommand),
+    /// Run the paper's experiments on the model and write CSVs, figures and report.md.
+    #[command(
+        after_help = "Example:\n  ankle reproduce --out results\n  ankle reproduce --out results --trial my_trial.csv"
+    )]
     Reproduce {
         /// Output directory (created if missing).
         #[arg(long, default_value = "results")]

@@ -25,13 +25,23 @@ fn help_shows_examples() {
         &["model", "validate"],
         &["model", "export"],
         &["model", "import-osim"],
+        &["assess"],
+        &["plan"],
+        &["fit"],
+        &["fit", "kinematics"],
     ] {
         ankle()
             .args(sub)
             .arg("--help")
             .assert()
             .success()
-            .stdout(predicate::str::contains("Example"));
+            // An example of this very command (not of a neighbour's attributes).
+            .stdout(
+                predicate::str::contains("Example").and(predicate::str::contains(format!(
+                    "  ankle {}",
+                    sub.join(" ")
+                ))),
+            );
     }
 }
 
