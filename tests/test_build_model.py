@@ -129,6 +129,16 @@ def test_builder_output_equals_committed_files(tmp_path):
         assert new_text.count("\n") == old_text.count("\n"), f"{path.name}: layout differs"
 
 
+def test_builder_inputs_equal_committed_files():
+    """data/default_model.{landmarks,elements}.json: what `ankle model build` rebuilds the model from."""
+    _, files = bm.build(0.0)
+    for what, doc in zip(("landmarks", "elements"), files):
+        path = REPO / "data" / f"default_model.{what}.json"
+        bad: list = []
+        _differences(json.loads(bm.dumps(doc)), json.loads(path.read_text()), "", bad)
+        assert not bad, f"{path.name} is stale: run python3 tools/build_model.py\n" + "\n".join(bad[:10])
+
+
 def test_regeneration_check_catches_a_changed_value():
     model = json.loads(MODEL_PATH.read_text())
     changed = json.loads(MODEL_PATH.read_text())

@@ -35,7 +35,7 @@ def riener_edrich_dorsiflexing(dorsiflexion_deg: float, knee_deg: float) -> floa
 def test_riener_edrich_rmse_at_other_knee_angles(tmp_path, knee_deg):
     bm = _builder()
     model_file = tmp_path / f"knee{knee_deg:g}.json"
-    model_file.write_text(bm.dumps(bm.build(knee_deg=knee_deg)))
+    model_file.write_text(bm.dumps(bm.build(knee_deg=knee_deg)[0]))
     assert ankle.Model.from_file(model_file).name.endswith(f"knee{knee_deg:g}")
     out = tmp_path / "out"
     _ankle._reproduce(out, str(model_file), quiet=True)

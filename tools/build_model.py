@@ -639,26 +639,50 @@ def build(knee_deg: float = 0.0, verbose: bool = False) -> dict:
     subtalar_origin = geom.to_O("calcn_r", np.zeros(3))
     t_as = Ra.T @ (subtalar_origin - ankle_origin)
     src_ax = "gait2392"
+    # Landmarks of the joints: each centre and a point 50 mm along its axis (full precision, so
+    # the builder's axis from the two points is the .osim axis to the last bit).
+    marks = {
+        "ankle_centre": {"position": [float(a) for a in ankle_origin],
+                         "source": "gait2392: ankle_r joint centre = talus_r origin (tibia_r offset (0, -0.43, 0)) = origin of O"},
+        "ankle_axis_lateral": {"position": [float(a) for a in ankle_origin + 0.05 * ua],
+                               "source": "gait2392: point on the ankle_r axis 50 mm lateral of the joint centre"},
+        "subtalar_centre": {"position": [float(a) for a in subtalar_origin],
+                            "source": "gait2392: subtalar_r joint centre = calcn_r origin (talus_r offset (-0.04877, -0.04195, 0.00792))"},
+        "subtalar_axis_anterior": {"position": [float(a) for a in subtalar_origin + 0.05 * us],
+                                   "source": "gait2392: point on the subtalar_r axis 50 mm anterior of the joint centre"},
+    }
+    ankle_src = "gait2392: ankle_r axis (-0.10501355, -0.17402245, 0.97912632) in tibia_r, converted to O"
+    sub_src = "gait2392: subtalar_r axis (0.78717961, 0.60474746, -0.12094949) in talus_r, converted to O"
+    # The same texts as the Rust builder writes (crates/ankle-core/src/build/mod.rs).
+    a_along = "axis from landmark ankle_centre to ankle_axis_lateral"
+    s_along = "axis from landmark subtalar_centre to subtalar_axis_anterior in the ankle frame (u = R_0a^T u_s)"
     kin = {
         "ankle": {
-            "gamma_deg": q(math.degrees(ga), src_ax, "gait2392 ankle_r axis (-0.10501355, -0.17402245, 0.97912632) in tibia_r, converted to O; gamma = atan2(u_y, u_x)"),
-            "beta_deg": q(math.degrees(ba), src_ax, "beta = -asin(u_z)"),
-            "origin": q(ankle_origin, src_ax, "ankle_r joint centre = talus_r origin (tibia_r offset (0, -0.43, 0)) = origin of O"),
+            "gamma_deg": q(math.degrees(ga), f"{ankle_src}; {a_along}, gamma = atan2(u_y, u_x)"),
+            "beta_deg": q(math.degrees(ba), f"{ankle_src}; {a_along}, beta = -asin(u_z)"),
+            "origin": q(ankle_origin, landmark_source("ankle_centre", marks["ankle_centre"])),
         },
         "subtalar": {
-            "gamma_deg": q(math.degrees(gs), src_ax, "gait2392 subtalar_r axis (0.78717961, 0.60474746, -0.12094949) in talus_r, converted to O (u_s) and expressed in the ankle frame: u = R_0a^T u_s, gamma = atan2(u_y, u_x)"),
-            "beta_deg": q(math.degrees(bs), src_ax, "beta = -asin(u_z) of the same u (so R_0a Rz(gamma) Ry(beta) e_x = u_s)"),
-            "origin_in_ankle": q(t_as, src_ax, "subtalar_r centre (talus_r offset (-0.04877, -0.04195, 0.00792)) in O, expressed in the ankle frame: R_0a^T (p - t_0a)"),
+            "gamma_deg": q(math.degrees(gs), f"{sub_src}; {s_along}, gamma = atan2(u_y, u_x)"),
+            "beta_deg": q(math.degrees(bs), f"{sub_src}; {s_along}, beta = -asin(u_z)"),
+            "origin_in_ankle": q(t_as, landmark_source("subtalar_centre", marks["subtalar_centre"]) + ", in the ankle frame: R_0a^T (p - t_0a)"),
         },
         "foot": {
             "euler_xyz_deg": q([0.0, 0.0, 0.0], src_ax, "neutral foot frame parallel to O (gait2392 calcn_r is parallel to tibia_r at q = 0)"),
-            "origin": q(subtalar_origin, src_ax, "calcn_r origin (subtalar joint centre) in O"),
+            "origin": q(subtalar_origin, landmark_source("subtalar_centre", marks["subtalar_centre"])),
         },
         "range_of_motion_deg": {
             "ankle": [-50.0, 20.0],
             "subtalar": [-15.0, 35.0],
             "source": "rom_norms (ankle: PF 50 / DF 20; subtalar: eversion 15 / inversion 35); gait2392's own ranges are +-90 deg, not physiological",
         },
+    }
+
+    kin_elements = {
+        "ankle": {"axis": ["ankle_centre", "ankle_axis_lateral"], "origin": "ankle_centre", "source": ankle_src},
+        "subtalar": {"axis": ["subtalar_centre", "subtalar_axis_anterior"], "origin": "subtalar_centre", "source": sub_src},
+        "foot": {"euler_xyz_deg": kin["foot"]["euler_xyz_deg"], "origin": "subtalar_centre"},
+        "range_of_motion_deg": kin["range_of_motion_deg"],
     }
 
     # ---- bodies
@@ -697,6 +721,7 @@ def build(knee_deg: float = 0.0, verbose: bool = False) -> dict:
     g1 = lig_src["maxwell"]["relaxation_g1"]
     tau1 = lig_src["maxwell"]["relaxation_tau1"]
     fmax = lig_src["max_force"]
+    taut_spec = {}
     by_name = {}
     for L in lig_src["ligaments"]:
         by_name[L["name"]] = L
@@ -714,7 +739,8 @@ def build(knee_deg: float = 0.0, verbose: bool = False) -> dict:
         taut = L["recruitment"]["taut_at_deg"]
         q_taut = (math.radians(taut["ankle"]), math.radians(taut["subtalar"]))
         ends = [joint_chain.place(L[end]["frame"], p, *q_taut) for end, p in zip(("proximal", "distal"), pts)]
-        L0 = float(np.linalg.norm(ends[1] - ends[0]))
+        # taut at neutral: the neutral length itself (as the Rust builder takes it)
+        L0 = l_n if taut["ankle"] == 0 and taut["subtalar"] == 0 else float(np.linalg.norm(ends[1] - ends[0]))
         law = L["force_law"]
         if "gm_foot" in law:
             fr = fits[L["name"]]
@@ -735,6 +761,15 @@ def build(knee_deg: float = 0.0, verbose: bool = False) -> dict:
             b_note = f"ESTIMATE: {est['b_scale']} x B of {est['from']}"
         prox_desc = lig_src["landmarks"][L["proximal"]["landmark"]]["description"]
         dist_desc = lig_src["landmarks"][L["distal"]["landmark"]]["description"]
+        for end, p, desc in (("proximal", pts[0], prox_desc), ("distal", pts[1], dist_desc)):
+            name = L[end]["landmark"]
+            marks[name] = {"position": [float(a) for a in p], "mesh": lig_src["landmarks"][name]["mesh"] + ".vtp",
+                           "source": f"landmark: {desc} ({name})"}
+        rl_prefix = (f"{L['recruitment']['source'] if L['recruitment']['source'] == 'estimate' else 'recruitment'}: "
+                     f"length at the taut pose ankle {taut['ankle']:+g} deg, subtalar {taut['subtalar']:+g} deg "
+                     f"({L['recruitment']['source']}: {L['recruitment']['notes']})")
+        taut_spec[L["name"]] = {"taut_at_deg": {"ankle": float(taut["ankle"]), "subtalar": float(taut["subtalar"])},
+                                "source": rl_prefix}
         ligaments.append({
             "name": L["name"],
             "full_name": L["full_name"],
@@ -743,9 +778,7 @@ def build(knee_deg: float = 0.0, verbose: bool = False) -> dict:
                 {"frame": L["proximal"]["frame"], "position": q(pts[0], f"landmark: {prox_desc} ({L['proximal']['landmark']})")},
                 {"frame": L["distal"]["frame"], "position": q(pts[1], f"landmark: {dist_desc} ({L['distal']['landmark']})")},
             ],
-            "resting_length": q(L0, L["recruitment"]["source"] if L["recruitment"]["source"] == "estimate" else "recruitment",
-                                f"length at the taut pose ankle {taut['ankle']:+g} deg, subtalar {taut['subtalar']:+g} deg "
-                                f"({L['recruitment']['source']}: {L['recruitment']['notes']}); neutral length {l_n * 1000:.2f} mm, "
+            "resting_length": q(L0, f"{rl_prefix}; neutral length {l_n * 1000:.2f} mm, "
                                 f"neutral strain {100 * (l_n / L0 - 1):+.1f} %"),
             "elastic_a": q(A, a_src, a_note),
             "elastic_b": q(B, b_src, b_note),
@@ -779,6 +812,9 @@ def build(knee_deg: float = 0.0, verbose: bool = False) -> dict:
                 src = f"gait2392: {pt['name']} on {body}"
             if pt["class"] == "ConditionalPathPoint":
                 src += f" (conditional point, active for knee_angle_r in [{lo}, {hi}] rad)"
+            if pt["name"] in marks:
+                raise ValueError(f"path point name {pt['name']} is not unique")
+            marks[pt["name"]] = {"position": [float(a) for a in pos], "source": src}
             path.append({"frame": BODY_FRAME[body], "position": q(pos, src)})
         P = dict(m["props"])
         s = "gait2392"
@@ -843,7 +879,65 @@ def build(knee_deg: float = 0.0, verbose: bool = False) -> dict:
     }
     if verbose:
         print_table(table, lm, lig_src)
-    return model
+    return model, landmark_files(model, marks, kin_elements, taut_spec, geom)
+
+
+def landmark_source(name: str, mark: dict) -> str:
+    """The source the builder writes for a value read from landmark `name` (it names the landmark)."""
+    s = mark.get("source")
+    if s is None:
+        return f"landmark {name}"
+    return s if name in s else f"{s} (landmark {name})"
+
+
+def landmark_files(model: dict, marks: dict, kin_elements: dict, taut_spec: dict, geom: Geometry) -> tuple[dict, dict]:
+    """The model's landmarks file and element table: `ankle model build` turns them back into the
+    model (crates/ankle-core/src/build; tested to reproduce it)."""
+    meshes = {}
+    for mesh, body in MESH_BODY.items():
+        t = C @ (geom.origin[body] - geom.ankle_centre_tibia)
+        meshes[f"{mesh}.vtp"] = {
+            "frame": BODY_FRAME[body],
+            "rotation": [[float(a) for a in row] for row in C],
+            "translation": [float(a) for a in t],
+            "source": f"gait2392: {body} frame at the neutral pose in O (data/README.md, Frames)",
+        }
+    landmarks = {
+        "format": "ankle-landmarks",
+        "version": 1,
+        "description": ("Landmarks of the default model in O (gait2392 joint centres and axis points, muscle path "
+                        "points, ligament sites picked by the rules of data/sources/ligaments.json on the gait2392 "
+                        "meshes). Generated by tools/build_model.py."),
+        "side": "right",
+        "units": "m",
+        "axes": "model",
+        "meshes": meshes,
+        "landmarks": marks,
+    }
+    elements = {k: v for k, v in model.items() if k != "side"}
+    elements["kinematics"] = kin_elements
+    ligs = []
+    for L in model["ligaments"]:
+        L = dict(L)
+        L["path"] = [{"frame": p["frame"], "landmark": landmark_of(p, marks)} for p in L["path"]]
+        L["resting_length"] = taut_spec[L["name"]]
+        ligs.append(L)
+    elements["ligaments"] = ligs
+    muscles = []
+    for M in model["muscles"]:
+        M = dict(M)
+        M["path"] = [{"frame": p["frame"], "landmark": landmark_of(p, marks)} for p in M["path"]]
+        muscles.append(M)
+    elements["muscles"] = muscles
+    return landmarks, elements
+
+
+def landmark_of(point: dict, marks: dict) -> str:
+    """The landmark whose source a path point carries."""
+    for name, m in marks.items():
+        if landmark_source(name, m) == point["position"]["source"]:
+            return name
+    raise ValueError(f"no landmark for path point {point}")
 
 
 def print_table(table, lm: Landmarks, lig_src: dict) -> None:
@@ -871,8 +965,15 @@ def main(argv=None) -> int:
             ap.error("-o FILE is required with --knee-deg")
         jobs = [(k, args.output)]
     for i, (k, out) in enumerate(jobs):
-        model = build(k, verbose=(i == 0 and not args.quiet))
+        model, (landmarks, elements) = build(k, verbose=(i == 0 and not args.quiet))
         Path(out).write_text(dumps(model))
+        if args.knee_deg is None and args.output is None and k == 0.0:
+            # the builder's inputs for the default model (ankle model build reproduces it)
+            for what, doc in (("landmarks", landmarks), ("elements", elements)):
+                f = REPO / "data" / f"default_model.{what}.json"
+                f.write_text(dumps(doc))
+                if not args.quiet:
+                    print(f"wrote {f}")
         if not args.quiet:
             print(f"wrote {out} (knee {k:g} deg)")
     return 0

@@ -13,6 +13,7 @@ pub mod io_sto;
 pub mod output;
 pub mod reproduce;
 pub mod tables;
+pub mod view;
 
 /// The largest input file the commands read (`--max-input-mb`); one value per process.
 static MAX_INPUT_BYTES: AtomicU64 = AtomicU64::new(DEFAULT_MAX_INPUT_BYTES);

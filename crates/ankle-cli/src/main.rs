@@ -18,6 +18,7 @@ mod run;
 mod simulate_cmd;
 mod summary;
 mod trajectory;
+mod view_cmd;
 
 #[derive(Parser)]
 #[command(
@@ -78,7 +79,21 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Write a 3-D view of a result (or of the model's neutral pose) as one HTML file: bones,
+    /// joint axes, every element coloured by tension; optional PNG frames.
+    #[command(after_help = VIEW_HELP)]
+    View(view_cmd::ViewArgs),
 }
+
+const VIEW_HELP: &str = "\
+Examples:
+  ankle view step.csv -o step.html
+  ankle view -o model.html --model my_model.json
+  ankle view step.csv -o step.html --every 2 --png frames --png-frames 10
+  ankle view -o subject.html --model subject.json --meshes scans/ --landmarks landmarks.json
+
+The page works from file:// without a network: drag to turn, shift-drag to pan, wheel to
+zoom, hover an element for its name and tension. PNG frames need Chromium (no display).";
 
 const SIMULATE_HELP: &str = "\
 Examples:
@@ -147,6 +162,47 @@ enum ModelCommand {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// Build a model file from landmarks (named points in a scan) and an element table.
+    #[command(
+        after_help = "Example:\n  ankle model build --landmarks data/default_model.landmarks.json --elements data/default_model.elements.json --meshes data/sources/geometry -o rebuilt.json"
+    )]
+    Build {
+        /// Landmarks file (JSON, docs/model-builder.md).
+        #[arg(long)]
+        landmarks: PathBuf,
+        /// Element table (the model file with landmark names); the default model's when omitted.
+        #[arg(long)]
+        elements: Option<PathBuf>,
+        /// Mesh folder: check that each landmark lies on the mesh it names (within 1 mm).
+        #[arg(long)]
+        meshes: Option<PathBuf>,
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Write a landmark picker page for bone meshes: click each landmark on the bone, download
+    /// landmarks.json (for `ankle model build`).
+    #[command(
+        after_help = "Examples:\n  ankle model pick --meshes scans/ --units mm -o pick.html\n  ankle model pick --meshes data/sources/geometry --landmarks data/default_model.landmarks.json -o pick.html"
+    )]
+    Pick {
+        /// Folder of bone meshes (.vtp, .stl, .obj) in the scan's coordinates.
+        #[arg(long)]
+        meshes: PathBuf,
+        /// Start from this landmarks file (its meshes table, axes and points).
+        #[arg(long)]
+        landmarks: Option<PathBuf>,
+        /// Element table whose landmarks are listed; the default model's when omitted.
+        #[arg(long)]
+        elements: Option<PathBuf>,
+        /// The meshes are of a left foot.
+        #[arg(long)]
+        left: bool,
+        /// Units of the mesh coordinates (m or mm) when starting without --landmarks.
+        #[arg(long, default_value = "mm", value_parser = ["m", "mm"])]
+        units: String,
+        #[arg(short, long)]
+        output: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -182,6 +238,28 @@ fn main() -> ExitCode {
             model_cmd::export(&model, &output)
         }
         Command::Kinematics { qa, qs, model } => kinematics_cmd::run(&model, qa, qs),
+        Command::View(args) => view_cmd::view(&args),
+        Command::Model(ModelCommand::Build {
+            landmarks,
+            elements,
+            meshes,
+            output,
+        }) => view_cmd::build(&landmarks, elements.as_deref(), meshes.as_deref(), &output),
+        Command::Model(ModelCommand::Pick {
+            meshes,
+            landmarks,
+            elements,
+            left,
+            units,
+            output,
+        }) => view_cmd::pick(&view_cmd::PickArgs {
+            meshes: &meshes,
+            landmarks: landmarks.as_deref(),
+            elements: elements.as_deref(),
+            left,
+            units: &units,
+            output: &output,
+        }),
         Command::Reproduce {
             out,
             model,

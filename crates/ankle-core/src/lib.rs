@@ -11,6 +11,7 @@
 //! [`integrate`] (DOPRI5, Radau IIA) → [`simulate`] (forward and prescribed-motion runs).
 
 pub mod batch;
+pub mod build;
 pub mod cancel;
 pub mod cpu;
 pub mod dynamics;
@@ -21,10 +22,12 @@ pub mod inputs;
 pub mod integrate;
 pub mod kinematics;
 pub mod memory;
+pub mod mesh;
 pub mod model;
 pub mod osim;
 pub mod output;
 pub mod path;
+pub mod scene;
 pub mod simd;
 pub mod simulate;
 pub mod spec;
