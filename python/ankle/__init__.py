@@ -35,6 +35,7 @@ from .errors import (
 )
 from .files import Table, read_table
 from .simulation import SimulationResult, prescribe, simulate
+from .viewer import build_model, view
 
 __all__ = [
     "Model",
@@ -45,6 +46,8 @@ __all__ = [
     "simulate_batch",
     "prescribe_batch",
     "read_table",
+    "view",
+    "build_model",
     "Table",
     "batch",
     "curves",

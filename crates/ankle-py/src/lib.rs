@@ -15,6 +15,7 @@ mod files;
 mod poll;
 mod reproduce;
 mod sim;
+mod view;
 
 /// Map a core error to the Python exception tree rooted at `ankle.AnkleError`.
 pub(crate) fn to_py(py: Python<'_>, e: AnkleError) -> PyErr {
@@ -478,5 +479,6 @@ fn _ankle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     batch::register(m)?;
     reproduce::register(m)?;
     files::register(m)?;
+    view::register(m)?;
     Ok(())
 }

@@ -15,6 +15,7 @@ mod errors;
 mod hostile;
 mod model;
 mod simulate;
+mod view;
 
 fn ankle() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ankle"))
