@@ -26,8 +26,10 @@ class Browser:
         self._from_child, from_child_w = os.pipe()
 
         def fds() -> None:
-            os.dup2(to_child_r, 3)
-            os.dup2(from_child_w, 4)
+            # Through fresh numbers first: dup2 onto the same number would keep close-on-exec.
+            a, b = os.dup(to_child_r), os.dup(from_child_w)
+            os.dup2(a, 3)
+            os.dup2(b, 4)
 
         args = [a for a in chromium_args(self.profile.name, width, height) if not a.startswith("--virtual-time")]
         self.proc = subprocess.Popen(
@@ -100,6 +102,8 @@ class Browser:
         return r["result"].get("value")
 
     def click(self, x: float, y: float) -> None:
+        # Mouse events land on whole pixels (a fractional x is cut, not rounded).
+        x, y = round(x), round(y)
         for kind in ("mouseMoved", "mousePressed", "mouseReleased"):
             self.call("Input.dispatchMouseEvent", session=True, type=kind, x=x, y=y, button="left",
                       clickCount=1 if kind != "mouseMoved" else 0)

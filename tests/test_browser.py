@@ -70,32 +70,33 @@ def test_the_view_opens_without_errors_and_draws_every_element(browser, step_res
     assert len(np.unique(img[..., :3].reshape(-1, 3), axis=0)) > 200
 
 
+def _overlays_blank(b: Browser, img: np.ndarray, scale: float) -> np.ndarray:
+    """The picture with the page's panels (legend, colour bars, slider) painted white."""
+    out = img.copy()
+    for el in ("legend", "bar", "panel"):
+        r = b.eval(f"(() => {{ const r = document.getElementById('{el}').getBoundingClientRect();"
+                   " return [r.x, r.y, r.width, r.height]; })()")
+        x0, y0 = int(r[0] * scale) - 2, int(r[1] * scale) - 2
+        out[max(y0, 0):int((r[1] + r[3]) * scale) + 3, max(x0, 0):int((r[0] + r[2]) * scale) + 3] = 255
+    return out
+
+
 def test_every_element_line_is_on_the_screenshot(browser, step_result, tmp_path):
-    """Bones hidden: at the on-screen midpoint of each element's longest segment there are
-    drawn (non-white) pixels, as many elements as the model has."""
+    """Bones hidden, one element drawn at a time: each of the model's elements puts its own
+    line on the screenshot."""
     page = ankle.view(ankle.Model.default(), step_result, tmp_path / "step.html")
     browser.open(page.as_uri() + "#bones=0&frame=40")
-    mids = browser.eval("""(() => {
-        const d = JSON.parse(document.getElementById('scene-data').textContent), f = d.frames[40];
-        return f.points.map(p => {
-          let best = null, bl = -1;
-          for (let i = 0; i + 5 < p.length; i += 3) {
-            const a = ankleView.screenOf([p[i], p[i+1], p[i+2]]), b = ankleView.screenOf([p[i+3], p[i+4], p[i+5]]);
-            if (!a || !b) continue;
-            const m = [(a[0] + b[0]) / 2, (a[1] + b[1]) / 2], l = Math.hypot(a[0] - b[0], a[1] - b[1]);
-            if (m[0] > 4 && m[0] < innerWidth - 4 && m[1] > 4 && m[1] < innerHeight - 60 && l > bl) { bl = l; best = m; }
-          }
-          return best;
-        });
-      })()""")
-    img = browser.screenshot(scale=1.0)
-    seen = 0
-    for m in mids:
-        assert m is not None, "an element is off the screen"
-        x, y = int(round(m[0])), int(round(m[1]))
-        patch = img[y - 3:y + 4, x - 3:x + 4, :3]
-        seen += bool(np.any(patch < 200))
-    assert seen == len(mids) == 24
+    n = browser.eval("JSON.parse(document.getElementById('scene-data').textContent).elements.length")
+    browser.eval("ankleView.only(-1)")
+    empty = _overlays_blank(browser, browser.screenshot(), 0.5)
+    assert non_white_fraction(empty) == 0.0, "something is drawn with no element shown"
+    drawn = []
+    for e in range(n):
+        browser.eval(f"ankleView.only({e})")
+        img = _overlays_blank(browser, browser.screenshot(), 0.5)
+        drawn.append(int(np.sum(np.any(img[..., :3] < 200, axis=-1))))
+    assert min(drawn) >= 10, drawn
+    assert len(drawn) == 24
 
 
 def test_the_slider_moves_the_foot_and_hover_names_the_element(browser, step_result, tmp_path):

@@ -14,7 +14,7 @@ use serde_json::{json, Value};
 mod frames;
 mod pick;
 
-pub use frames::{frames_from_table, Frames};
+pub use frames::{frames_from_columns, frames_from_table, Frames};
 pub use pick::{pick_html, PickOptions};
 
 const TEMPLATE: &str = include_str!("template.html");

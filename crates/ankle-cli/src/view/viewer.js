@@ -196,6 +196,7 @@
   if (opts.bones === "0") meshes.forEach(function (m) { m.visible = false; });
   const dynBuf = gl.createBuffer();
   let segments = []; // [element, a, b] of the current frame, for hover
+  let only = null; // draw this element alone (no axes), for checks of the picture
   const errors = [];
 
   function bodyMatrix(name, f) {
@@ -240,7 +241,8 @@
     const s0 = at; at = tube(out, at, add(ao, scale(aa, -half)), add(ao, scale(aa, half)), 0.6);
     const s1 = at; at = tube(out, at, add(f.subtalar_origin, scale(f.subtalar_axis, -half)), add(f.subtalar_origin, scale(f.subtalar_axis, half)), 0.6);
     upload(dynBuf, out.subarray(0, at), true);
-    ranges.forEach(function (r) { drawBuffer(dynBuf, r[0], r[1], IDENTITY, r[2]); });
+    ranges.forEach(function (r, e) { if (only === null || only === e) drawBuffer(dynBuf, r[0], r[1], IDENTITY, r[2]); });
+    if (only !== null) return;
     drawBuffer(dynBuf, s0 / 6, (s1 - s0) / 6, IDENTITY, ANKLE_AXIS);
     drawBuffer(dynBuf, s1 / 6, (at - s1) / 6, IDENTITY, SUBTALAR_AXIS);
   }
@@ -514,17 +516,33 @@
           const a = mesh.t[i], b = mesh.t[i + 1], c = mesh.t[i + 2], V = function (j) { return [mesh.v[3 * j], mesh.v[3 * j + 1], mesh.v[3 * j + 2]]; };
           acc = add(acc, cross(sub(V(b), V(a)), sub(V(c), V(a))));
         }
-        // Outward: away from the mesh's centroid when the winding is unknown.
-        let cen = [0, 0, 0]; for (let i = 0; i < mesh.v.length; i += 3) cen = add(cen, [mesh.v[i], mesh.v[i + 1], mesh.v[i + 2]]);
-        cen = scale(cen, 3 / mesh.v.length);
-        n = norm(acc); if (dot(n, sub(p, cen)) < 0) n = scale(n, -1);
+        n = norm(acc);
       }
-      cam.target = p.slice(0, 3); cam.el = Math.asin(Math.max(-0.99, Math.min(0.99, n[2]))); cam.az = Math.atan2(n[1], n[0]);
-      cam.dist = extent * 0.6;
+      // From whichever side of the surface the point is seen first (the winding may be either).
+      const aim = function (d) {
+        cam.target = p.slice(0, 3); cam.el = Math.asin(Math.max(-0.99, Math.min(0.99, d[2]))); cam.az = Math.atan2(d[1], d[0]);
+        cam.dist = extent * 0.03;
+      };
+      // Along the normal either way first, then other directions, until nothing is in front.
+      const dirs = [n, scale(n, -1)];
+      for (let i = -1; i <= 1; i++) for (let j = -1; j <= 1; j++) for (let k = -1; k <= 1; k++) {
+        if (i || j || k) dirs.push(norm([i, j, k]));
+      }
+      for (const d of dirs) {
+        aim(d);
+        const m = matrices(), hit = intersect(ray(m.w / 2, m.h / 2));
+        if (hit && Math.hypot.apply(null, sub(hit.point, p)) < 1e-6 * extent) break;
+      }
       draw();
       return window.ankleView.screenOf(p);
     },
+    // Draw element e alone (null: all), bones kept as they are.
+    only: function (e) { only = e; draw(); },
+    hideMeshes: function () { meshes.forEach(function (m) { m.visible = false; }); draw(); },
     showAllMeshes: function () { meshes.forEach(function (m) { m.visible = true; }); draw(); },
+    // What a click at (x, y) would place: {point, mesh} or null.
+    hitAt: function (x, y) { const h = intersect(ray(x, y)); return h && { point: h.point, mesh: h.mesh }; },
+    camera: function () { return { target: cam.target, dist: cam.dist, az: cam.az, el: cam.el }; },
     select: function (name) { current = name; renderSide(); draw(); },
     current: function () { return current; },
     picked: function (name) { return picks[name] ? clean(picks[name]) : null; },
