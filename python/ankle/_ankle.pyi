@@ -136,7 +136,7 @@ def _view_html(
     every: int = 1,
     meshes: Optional[str] = None,
     landmarks: Optional[str] = None,
-    title: str = "",
+    title: Optional[str] = None,
     max_input_mb: int = 256,
 ) -> str: ...
 def _build_model(landmarks: str, elements: Optional[str] = None) -> str: ...

@@ -343,6 +343,16 @@ mod tests {
     }
 
     #[test]
+    fn the_gait2392_talus_reads_and_bad_offsets_are_refused() {
+        let text = include_str!("../../../data/sources/geometry/r_talus.vtp");
+        let m = parse_vtp(text, "r_talus.vtp").unwrap();
+        assert_eq!((m.vertices.len(), m.triangles.len()), (99, 194));
+        let bad = text.replacen("<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">", "<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\"> 99999", 1);
+        let e = parse_vtp(&bad, "r_talus.vtp").unwrap_err().to_string();
+        assert!(e.contains("offsets[0]"), "{e}");
+    }
+
+    #[test]
     fn a_truncated_binary_stl_is_an_error_not_a_panic() {
         let mut b = vec![0u8; 80];
         b.extend_from_slice(&1000u32.to_le_bytes());

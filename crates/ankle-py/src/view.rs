@@ -13,7 +13,7 @@ use crate::{py_error, shielded, to_py, PyModel};
 /// every `every`-th row; the neutral pose without data. Meshes from `meshes` (a folder named
 /// in the `landmarks` file's meshes table), else gait2392's.
 #[pyfunction]
-#[pyo3(signature = (model, columns=None, data=None, every=1, meshes=None, landmarks=None, title=String::new(), max_input_mb=256))]
+#[pyo3(signature = (model, columns=None, data=None, every=1, meshes=None, landmarks=None, title=None, max_input_mb=256))]
 #[allow(clippy::too_many_arguments)]
 fn _view_html(
     py: Python<'_>,
@@ -23,7 +23,7 @@ fn _view_html(
     every: usize,
     meshes: Option<PathBuf>,
     landmarks: Option<PathBuf>,
-    title: String,
+    title: Option<String>,
     max_input_mb: u64,
 ) -> PyResult<String> {
     let m = &model.inner;
@@ -68,11 +68,9 @@ fn _view_html(
                     ))
                 }
             };
-            let title = if title.is_empty() {
-                m.spec.name.clone()
-            } else {
-                title
-            };
+            let title = title
+                .filter(|t| !t.is_empty())
+                .unwrap_or_else(|| m.spec.name.clone());
             view_html(m, &frames, &set, &title)
         })
         .map_err(|e| to_py(py, e))
