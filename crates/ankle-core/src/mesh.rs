@@ -347,7 +347,11 @@ mod tests {
         let text = include_str!("../../../data/sources/geometry/r_talus.vtp");
         let m = parse_vtp(text, "r_talus.vtp").unwrap();
         assert_eq!((m.vertices.len(), m.triangles.len()), (99, 194));
-        let bad = text.replacen("<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">", "<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\"> 99999", 1);
+        let bad = text.replacen(
+            "<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">",
+            "<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\"> 99999",
+            1,
+        );
         let e = parse_vtp(&bad, "r_talus.vtp").unwrap_err().to_string();
         assert!(e.contains("offsets[0]"), "{e}");
     }

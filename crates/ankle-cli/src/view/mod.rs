@@ -191,12 +191,17 @@ pub fn view_html(
     let kinds: Vec<ElementKind> = sc.elements.iter().map(|e| e.kind).collect();
     let n_el = kinds.len();
     let points_per_frame: usize = sc.frames[0].points.iter().map(Vec::len).sum();
-    let estimate = sc.frames.len() * (points_per_frame * 3 + n_el + 30) * 9;
+    let mesh_bytes: usize = meshes
+        .meshes
+        .iter()
+        .map(|b| b.mesh.vertices.len() * 3 * 9 + b.mesh.triangles.len() * 3 * 7)
+        .sum();
+    let estimate = sc.frames.len() * (points_per_frame * 3 + n_el + 30) * 9 + mesh_bytes;
     if estimate > MAX_PAGE_BYTES {
         return Err(AnkleError::input(
             "frames",
             format!(
-                "{} frames would make a page of about {} MB (at most {} MB): take every k-th row (--every)",
+                "{} frames and the meshes would make a page of about {} MB (at most {} MB): take every k-th row (--every) or decimate the meshes",
                 sc.frames.len(),
                 estimate >> 20,
                 MAX_PAGE_BYTES >> 20
