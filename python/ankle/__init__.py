@@ -38,6 +38,7 @@ from .errors import (
 from .files import Table, read_table
 from .rehab import Assessment, Plan, assess, plan
 from .simulation import SimulationResult, prescribe, simulate
+from .viewer import build_model, view
 
 __all__ = [
     "Model",
@@ -54,6 +55,8 @@ __all__ = [
     "rehab",
     "fit",
     "read_table",
+    "view",
+    "build_model",
     "Table",
     "batch",
     "curves",

@@ -16,6 +16,7 @@ mod poll;
 mod rehab;
 mod reproduce;
 mod sim;
+mod view;
 
 /// Map a core error to the Python exception tree rooted at `ankle.AnkleError`.
 pub(crate) fn to_py(py: Python<'_>, e: AnkleError) -> PyErr {
@@ -489,5 +490,6 @@ fn _ankle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     batch::register(m)?;
     reproduce::register(m)?;
     files::register(m)?;
+    view::register(m)?;
     Ok(())
 }

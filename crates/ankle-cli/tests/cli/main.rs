@@ -16,6 +16,7 @@ mod hostile;
 mod model;
 mod rehab;
 mod simulate;
+mod view;
 
 fn ankle() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ankle"))
