@@ -1,8 +1,11 @@
 //! Identifying a subject's parameters from measurements by nonlinear least squares
-//! ([`lm`]): the joint axes from foot poses ([`kinematics`]).
+//! ([`lm`]): the joint axes from foot poses ([`kinematics`]), the passive stiffness from a
+//! quasi-static moment-angle sweep ([`passive`]).
 
 pub mod kinematics;
 pub mod lm;
+pub mod passive;
 
 pub use kinematics::{fit_kinematics, FittedAxis, KinematicFit, PoseData};
 pub use lm::{levenberg_marquardt, LeastSquares};
+pub use passive::{fit_passive, PassiveFit, SweepPoint, PASSIVE_PARAMETERS};
