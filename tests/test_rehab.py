@@ -158,3 +158,21 @@ def test_fit_kinematics_names_the_unidentifiable_axis(model):
         ankle.fit.kinematics(model, euler=euler[:3])
     with pytest.raises(ankle.InputError, match="exactly one"):
         ankle.fit.kinematics(model)
+
+
+def test_fit_passive_recovers_known_factors(model):
+    qa = np.radians(np.r_[np.arange(-40, 21, 4), np.zeros(6)])
+    qs = np.radians(np.r_[np.zeros(16), np.arange(-20, 26, 9)])
+    n = qa.size
+    t = np.array([0.0, 1e-3])
+    b = ankle.prescribe_batch(model, t, qa=np.repeat(qa[:, None], 2, 1), qs=np.repeat(qs[:, None], 2, 1),
+                              variants={"ligaments.*.elastic_a": np.full(n, 1.3),
+                                        "muscles.*.max_isometric_force": np.full(n, 0.8)})
+    rng = np.random.default_rng(5)
+    mom = np.stack([-b["element_moment_x"][:, 0], -b["element_moment_y"][:, 0], np.full(n, np.nan)], 1)
+    mom[:, :2] += rng.normal(0, 0.2, (n, 2))
+    fit = ankle.fit.passive(model, qa, qs, mom)
+    for f, se, truth in zip(fit["factors"], fit["factors_se"], [1.3, 0.8]):
+        assert abs(f - truth) < 3 * se and se < 0.1 * truth
+    with pytest.raises(ankle.InputError, match="too few moments"):
+        ankle.fit.passive(model, qa[:1], qs[:1], mom[:1])

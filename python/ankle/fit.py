@@ -1,5 +1,6 @@
 """Identifying a subject's parameters from measurements (docs/rehab.md, "Identifying a
-subject"): :func:`kinematics`, the two joint axes from foot poses."""
+subject"): :func:`kinematics`, the two joint axes from foot poses; :func:`passive`, the passive
+stiffness from a quasi-static moment-angle sweep."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ from . import _ankle
 from .errors import InputError
 from .simulation import _f64
 
-__all__ = ["kinematics"]
+__all__ = ["kinematics", "passive"]
 
 
 def kinematics(
@@ -54,3 +55,21 @@ def kinematics(
         assert r is not None
     mk = _f64(markers, 2, "markers")
     return _ankle._fit_kinematics(model, np.ascontiguousarray(r), mk)
+
+
+def passive(model: _ankle.Model, qa: ArrayLike, qs: ArrayLike, moment: ArrayLike) -> Dict[str, Any]:
+    """Factors on every ligament's stiffness A and every muscle's maximum isometric force that
+    make the model's quasi-static moments match a robot's sweep, as ``ankle fit passive``:
+    joint angles ``qa``, ``qs`` (rad, ``(n,)``) and ``moment`` ``(n, 3)`` (N·m, the moment
+    holding the foot, gravity excluded, anatomical axes; NaN for an axis not measured).
+
+    Returns a dict: ``parameters`` (the two variant paths), ``factors``, ``factors_se``,
+    ``rms_moment`` (N·m), ``fitted_moment``. A sweep that hardly loads a group raises
+    ``ankle.NumericalError`` naming the factor it cannot identify.
+    """
+    a, s = _f64(qa, 1, "qa"), _f64(qs, 1, "qs")
+    m = _f64(moment, 2, "moment")
+    assert a is not None and s is not None and m is not None
+    if m.ndim != 2:
+        raise InputError(f"input `moment`: has shape {m.shape}, expected (n, 3)")
+    return _ankle._fit_passive(model, a.tolist(), s.tolist(), np.ascontiguousarray(m))

@@ -1,10 +1,12 @@
-//! `ankle fit kinematics POSES`: the two joint axes identified from measured foot poses
-//! (docs/rehab.md, "Identifying a subject").
+//! `ankle fit kinematics POSES`: the two joint axes from measured foot poses; `ankle fit
+//! passive SWEEP`: the passive stiffness from a moment-angle sweep (docs/rehab.md).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use ankle_core::fit::{fit_kinematics, FittedAxis, KinematicFit, PoseData};
+use ankle_core::fit::{
+    fit_kinematics, fit_passive, FittedAxis, KinematicFit, PoseData, SweepPoint, PASSIVE_PARAMETERS,
+};
 use ankle_core::model::rotation_from_euler_xyz;
 use ankle_core::Model;
 use nalgebra::Vector3;
@@ -31,6 +33,21 @@ pub enum FitCommand {
         #[arg(short, long)]
         output: Option<PathBuf>,
         /// The initial guess's model (its axes start the search).
+        #[command(flatten)]
+        model: ModelArgs,
+    },
+    /// The passive stiffness from a quasi-static moment-angle sweep: factors on every
+    /// ligament's stiffness A and every muscle's maximum isometric force. CSV or .sto with
+    /// qa, qs [_deg] and moment_x/y/z (N·m, the moment holding the foot, gravity excluded).
+    #[command(
+        after_help = "Example:\n  ankle fit passive data/examples/rehab/passive_sweep.csv -o passive.json"
+    )]
+    Passive {
+        sweep: PathBuf,
+        /// Write the fit (factors, standard errors, fitted moments) as JSON.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// The model whose stiffness is scaled.
         #[command(flatten)]
         model: ModelArgs,
     },
@@ -122,11 +139,18 @@ fn fit_json(f: &KinematicFit) -> String {
 }
 
 pub fn run(cmd: &FitCommand) -> ExitCode {
-    let FitCommand::Kinematics {
-        poses,
-        output,
-        model,
-    } = cmd;
+    let (poses, output, model) = match cmd {
+        FitCommand::Passive {
+            sweep,
+            output,
+            model,
+        } => return run_passive(sweep, output.as_ref(), model),
+        FitCommand::Kinematics {
+            poses,
+            output,
+            model,
+        } => (poses, output, model),
+    };
     let usage = |e: String| {
         eprintln!("error: {e}");
         ExitCode::from(EXIT_USAGE)
@@ -168,6 +192,87 @@ pub fn run(cmd: &FitCommand) -> ExitCode {
     );
     if let Some(o) = output {
         if let Err(e) = write_atomic(o, &fit_json(&fit)) {
+            eprintln!("error: {e}");
+            return ExitCode::from(EXIT_FAILED);
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+fn sweep_of(t: &Table) -> Result<Vec<SweepPoint>, String> {
+    let angle = |b: &str| -> Result<(usize, f64), String> {
+        if let Some(c) = t.column_index(&format!("{b}_deg")) {
+            return Ok((c, 1f64.to_radians()));
+        }
+        let deg = t.in_degrees.unwrap_or(false);
+        let scale = if deg { 1f64.to_radians() } else { 1.0 };
+        t.column_index(b)
+            .map(|c| (c, scale))
+            .ok_or_else(|| format!("{}:{}: no column {b} (or {b}_deg)", t.source, t.header_line))
+    };
+    let (qa, qs) = (angle("qa")?, angle("qs")?);
+    let mc = ["moment_x", "moment_y", "moment_z"].map(|n| t.column_index(n));
+    if mc.iter().all(Option::is_none) {
+        return Err(format!(
+            "{}: no moment_x, moment_y or moment_z column",
+            t.source
+        ));
+    }
+    Ok(t.rows
+        .iter()
+        .map(|r| SweepPoint {
+            q: [r[qa.0] * qa.1, r[qs.0] * qs.1],
+            moment: mc.map(|c| c.map(|c| r[c])),
+        })
+        .collect())
+}
+
+fn run_passive(sweep: &PathBuf, output: Option<&PathBuf>, model: &ModelArgs) -> ExitCode {
+    let usage = |e: String| {
+        eprintln!("error: {e}");
+        ExitCode::from(EXIT_USAGE)
+    };
+    let m = match model.load() {
+        Ok(m) => m,
+        Err(e) => return usage(e.to_string()),
+    };
+    if output.is_some_and(|o| resolved(o) == resolved(sweep)) {
+        return usage(format!(
+            "{}: the output would overwrite the sweep",
+            display(sweep)
+        ));
+    }
+    let points = match read_table(sweep).and_then(|t| sweep_of(&t)) {
+        Ok(p) => p,
+        Err(e) => return usage(e),
+    };
+    let fit = match fit_passive(&m, &points) {
+        Ok(f) => f,
+        Err(e @ ankle_core::AnkleError::Input { .. }) => {
+            return usage(format!("{}: {e}", display(sweep)))
+        }
+        Err(e) => {
+            eprintln!("error: {}: {e}", display(sweep));
+            return ExitCode::from(EXIT_FAILED);
+        }
+    };
+    for i in 0..2 {
+        println!(
+            "{:<32} x {:.4} ± {:.4}",
+            PASSIVE_PARAMETERS[i], fit.factors[i], fit.factors_se[i]
+        );
+    }
+    println!(
+        "residual RMS {:.3} N·m over {} points, {} iterations",
+        fit.rms_moment,
+        points.len(),
+        fit.iterations
+    );
+    if let Some(o) = output {
+        let v = json!({"parameters": PASSIVE_PARAMETERS, "factors": fit.factors,
+            "factors_se": fit.factors_se, "rms_moment": fit.rms_moment,
+            "fitted_moment": fit.fitted_moment, "iterations": fit.iterations});
+        if let Err(e) = write_atomic(o, &serde_json::to_string_pretty(&v).unwrap_or_default()) {
             eprintln!("error: {e}");
             return ExitCode::from(EXIT_FAILED);
         }

@@ -477,6 +477,7 @@ fn _ankle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sim::register(m)?;
     rehab::register(m)?;
     rehab::register_fit(m)?;
+    rehab::register_fit_passive(m)?;
     curves::register(m)?;
     batch::register(m)?;
     reproduce::register(m)?;

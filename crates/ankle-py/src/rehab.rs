@@ -274,3 +274,43 @@ fn _fit_kinematics<'py>(
 pub fn register_fit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_fit_kinematics, m)?)
 }
+
+/// The passive-stiffness factors from a sweep; see `ankle.fit.passive`.
+#[pyfunction]
+#[pyo3(signature = (model, qa, qs, moment))]
+fn _fit_passive<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    qa: Vec<f64>,
+    qs: Vec<f64>,
+    moment: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use ankle_core::fit::{fit_passive, SweepPoint, PASSIVE_PARAMETERS};
+    let err = |e| to_py(py, e);
+    let n = qa.len();
+    if qs.len() != n || moment.shape() != [n, 3] {
+        let msg = format!("qa, qs ({n},) and moment ({n}, 3) expected, got qs ({},), moment {:?}", qs.len(), moment.shape());
+        return Err(err(AnkleError::input("sweep", msg)));
+    }
+    let m3 = moment.as_slice()?;
+    let points: Vec<SweepPoint> = (0..n)
+        .map(|k| SweepPoint {
+            q: [qa[k], qs[k]],
+            moment: [0, 1, 2].map(|a| Some(m3[3 * k + a]).filter(|v| !v.is_nan())),
+        })
+        .collect();
+    let m = &model.inner;
+    let f = shielded(py, || py.detach(|| fit_passive(m, &points)).map_err(err))?;
+    let d = PyDict::new(py);
+    d.set_item("parameters", PASSIVE_PARAMETERS.to_vec())?;
+    d.set_item("factors", f.factors.to_vec())?;
+    d.set_item("factors_se", f.factors_se.to_vec())?;
+    d.set_item("rms_moment", f.rms_moment)?;
+    d.set_item("fitted_moment", f.fitted_moment.iter().map(|r| r.to_vec()).collect::<Vec<_>>())?;
+    d.set_item("iterations", f.iterations)?;
+    Ok(d)
+}
+
+pub fn register_fit_passive(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(_fit_passive, m)?)
+}
