@@ -8,8 +8,15 @@ use ankle_core::Model;
 
 fn sweep(model: &Model, noise: f64) -> Vec<SweepPoint> {
     // Plantarflexion to dorsiflexion (ligaments and muscles), then inversion-eversion.
-    let mut q: Vec<[f64; 2]> = (-40..=20).step_by(2).map(|d| [(d as f64).to_radians(), 0.0]).collect();
-    q.extend((-20..=25).step_by(5).map(|d| [0.0, (d as f64).to_radians()]));
+    let mut q: Vec<[f64; 2]> = (-40..=20)
+        .step_by(2)
+        .map(|d| [(d as f64).to_radians(), 0.0])
+        .collect();
+    q.extend(
+        (-20..=25)
+            .step_by(5)
+            .map(|d| [0.0, (d as f64).to_radians()]),
+    );
     let mut seed = 0x2545_F491_4F6C_DD1Du64;
     q.iter()
         .map(|&q| {
@@ -39,8 +46,15 @@ fn recovers_the_stiffness_factors_within_their_standard_errors() {
     let fit = fit_passive(&base, &data).unwrap();
     for i in 0..2 {
         let (got, se) = (fit.factors[i], fit.factors_se[i]);
-        eprintln!("{}: {got:.4} ± {se:.4} (truth {})", PASSIVE_PARAMETERS[i], truth[i]);
-        assert!((got - truth[i]).abs() < 3.0 * se, "{}", PASSIVE_PARAMETERS[i]);
+        eprintln!(
+            "{}: {got:.4} ± {se:.4} (truth {})",
+            PASSIVE_PARAMETERS[i], truth[i]
+        );
+        assert!(
+            (got - truth[i]).abs() < 3.0 * se,
+            "{}",
+            PASSIVE_PARAMETERS[i]
+        );
         assert!(se < 0.1 * truth[i], "SE {se}");
     }
     assert!((fit.rms_moment - 0.2).abs() < 0.06, "{}", fit.rms_moment);
@@ -56,10 +70,16 @@ fn a_sweep_that_leaves_the_ligaments_slack_does_not_identify_them() {
             let q = [(d as f64).to_radians(), 0.0];
             let m = quasi_static_point(&base, q).unwrap().moment;
             let wobble = 0.3 * ((d * 7) % 5 - 2) as f64;
-            SweepPoint { q, moment: [Some(-m[0] + wobble), None, None] }
+            SweepPoint {
+                q,
+                moment: [Some(-m[0] + wobble), None, None],
+            }
         })
         .collect();
     let e = fit_passive(&base, &data).unwrap_err().to_string();
     eprintln!("{e}");
-    assert!(e.contains("unidentifiable") && e.contains("ligaments.*.elastic_a"), "{e}");
+    assert!(
+        e.contains("unidentifiable") && e.contains("ligaments.*.elastic_a"),
+        "{e}"
+    );
 }

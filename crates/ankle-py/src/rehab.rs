@@ -289,7 +289,11 @@ fn _fit_passive<'py>(
     let err = |e| to_py(py, e);
     let n = qa.len();
     if qs.len() != n || moment.shape() != [n, 3] {
-        let msg = format!("qa, qs ({n},) and moment ({n}, 3) expected, got qs ({},), moment {:?}", qs.len(), moment.shape());
+        let msg = format!(
+            "qa, qs ({n},) and moment ({n}, 3) expected, got qs ({},), moment {:?}",
+            qs.len(),
+            moment.shape()
+        );
         return Err(err(AnkleError::input("sweep", msg)));
     }
     let m3 = moment.as_slice()?;
@@ -306,7 +310,13 @@ fn _fit_passive<'py>(
     d.set_item("factors", f.factors.to_vec())?;
     d.set_item("factors_se", f.factors_se.to_vec())?;
     d.set_item("rms_moment", f.rms_moment)?;
-    d.set_item("fitted_moment", f.fitted_moment.iter().map(|r| r.to_vec()).collect::<Vec<_>>())?;
+    d.set_item(
+        "fitted_moment",
+        f.fitted_moment
+            .iter()
+            .map(|r| r.to_vec())
+            .collect::<Vec<_>>(),
+    )?;
     d.set_item("iterations", f.iterations)?;
     Ok(d)
 }

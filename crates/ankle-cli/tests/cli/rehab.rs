@@ -248,12 +248,24 @@ fn fit_passive_recovers_the_shipped_sweeps_factors() {
         .arg(&out_json)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_str(&fs::read_to_string(&out_json).unwrap()).unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(&out_json).unwrap()).unwrap();
     // The sweep was made with factors 1.6 and 0.7 (data/examples/rehab/passive_sweep.csv).
     for (i, truth) in [1.6, 0.7].iter().enumerate() {
-        let (f, se) = (v["factors"][i].as_f64().unwrap(), v["factors_se"][i].as_f64().unwrap());
-        assert!((f - truth).abs() < 3.0 * se && se < 0.05 * truth, "{i}: {f} ± {se}");
+        let (f, se) = (
+            v["factors"][i].as_f64().unwrap(),
+            v["factors_se"][i].as_f64().unwrap(),
+        );
+        assert!(
+            (f - truth).abs() < 3.0 * se && se < 0.05 * truth,
+            "{i}: {f} ± {se}"
+        );
     }
     let one = write(dir.path(), "one.csv", "qa_deg,qs_deg,moment_x\n10,0,3\n");
     let out = ankle().args(["fit", "passive"]).arg(&one).output().unwrap();

@@ -11,7 +11,8 @@ use crate::model::Model;
 use crate::variants::apply_scale;
 
 /// The parameters the fit adjusts, as model-variant paths (docs/rehab.md).
-pub const PASSIVE_PARAMETERS: [&str; 2] = ["ligaments.*.elastic_a", "muscles.*.max_isometric_force"];
+pub const PASSIVE_PARAMETERS: [&str; 2] =
+    ["ligaments.*.elastic_a", "muscles.*.max_isometric_force"];
 
 /// One sweep point: joint angles (rad) and the moment the robot applies to hold the foot
 /// there, gravity excluded (N·m, anatomical axes; `None` for an axis not measured).
@@ -53,7 +54,13 @@ fn residuals(model: &Model, points: &[SweepPoint], x: &DVector<f64>) -> DVector<
                 (0..3).filter_map(move |a| p.moment[a].map(|v| h[a] - v))
             })
             .collect(),
-        Err(_) => vec![f64::NAN; points.iter().flat_map(|p| p.moment.iter().flatten()).count()],
+        Err(_) => vec![
+            f64::NAN;
+            points
+                .iter()
+                .flat_map(|p| p.moment.iter().flatten())
+                .count()
+        ],
     };
     DVector::from_vec(values)
 }
@@ -61,12 +68,18 @@ fn residuals(model: &Model, points: &[SweepPoint], x: &DVector<f64>) -> DVector<
 /// Fit the two factors from `model` (factors 1 at the start).
 pub fn fit_passive(model: &Model, points: &[SweepPoint]) -> Result<PassiveFit> {
     for (k, p) in points.iter().enumerate() {
-        let finite = p.q.iter().chain(p.moment.iter().flatten()).all(|v| v.is_finite());
+        let finite =
+            p.q.iter()
+                .chain(p.moment.iter().flatten())
+                .all(|v| v.is_finite());
         if !finite {
             return Err(AnkleError::input(format!("sweep[{k}]"), "not finite"));
         }
     }
-    let measured = points.iter().flat_map(|p| p.moment.iter().flatten()).count();
+    let measured = points
+        .iter()
+        .flat_map(|p| p.moment.iter().flatten())
+        .count();
     if measured < 3 {
         return Err(AnkleError::input(
             "sweep",
@@ -78,7 +91,10 @@ pub fn fit_passive(model: &Model, points: &[SweepPoint]) -> Result<PassiveFit> {
     let s = levenberg_marquardt(&f, DVector::zeros(2), &names, 100)?;
     let factors = [s.x[0].exp(), s.x[1].exp()];
     // d(e^x) = e^x dx: the factors' standard errors from the log-factors'.
-    let factors_se = [factors[0] * s.standard_error[0], factors[1] * s.standard_error[1]];
+    let factors_se = [
+        factors[0] * s.standard_error[0],
+        factors[1] * s.standard_error[1],
+    ];
     // A factor known to no better than ±100 % is not identified by this sweep.
     if let Some(i) = (0..2).find(|&i| !(s.standard_error[i] < 1.0)) {
         return Err(AnkleError::Numerical {
