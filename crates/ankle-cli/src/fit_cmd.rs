@@ -1,7 +1,7 @@
 //! `ankle fit kinematics POSES`: the two joint axes from measured foot poses; `ankle fit
 //! passive SWEEP`: the passive stiffness from a moment-angle sweep (docs/rehab.md).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use ankle_core::fit::{
@@ -227,7 +227,7 @@ fn sweep_of(t: &Table) -> Result<Vec<SweepPoint>, String> {
         .collect())
 }
 
-fn run_passive(sweep: &PathBuf, output: Option<&PathBuf>, model: &ModelArgs) -> ExitCode {
+fn run_passive(sweep: &Path, output: Option<&PathBuf>, model: &ModelArgs) -> ExitCode {
     let usage = |e: String| {
         eprintln!("error: {e}");
         ExitCode::from(EXIT_USAGE)
@@ -256,10 +256,10 @@ fn run_passive(sweep: &PathBuf, output: Option<&PathBuf>, model: &ModelArgs) -> 
             return ExitCode::from(EXIT_FAILED);
         }
     };
-    for i in 0..2 {
+    for (i, name) in PASSIVE_PARAMETERS.iter().enumerate() {
         println!(
-            "{:<32} x {:.4} ± {:.4}",
-            PASSIVE_PARAMETERS[i], fit.factors[i], fit.factors_se[i]
+            "{name:<32} x {:.4} ± {:.4}",
+            fit.factors[i], fit.factors_se[i]
         );
     }
     println!(

@@ -83,13 +83,10 @@ fn recovers_both_axes_and_their_positions_within_the_standard_errors() {
     let fit = fit_kinematics(&m, &data).unwrap();
     for (k, (axis, t)) in [&fit.ankle, &fit.subtalar].iter().zip(&truth).enumerate() {
         let want = angles(&t.axis).map(f64::to_degrees);
-        for i in 0..2 {
+        for (i, want) in want.iter().enumerate() {
             let (got, se) = (axis.angles_deg[i], axis.angles_se_deg[i]);
-            eprintln!(
-                "axis {k} angle {i}: {got:.3}° truth {:.3}° SE {se:.3}°",
-                want[i]
-            );
-            assert!((got - want[i]).abs() < 3.0 * se, "axis {k} angle {i}");
+            eprintln!("axis {k} angle {i}: {got:.3}° truth {want:.3}° SE {se:.3}°");
+            assert!((got - want).abs() < 3.0 * se, "axis {k} angle {i}");
             assert!(se > 0.0 && se < 3.0, "SE {se}°");
         }
         // The fitted point lies on the true axis within its standard errors.

@@ -44,18 +44,11 @@ fn recovers_the_stiffness_factors_within_their_standard_errors() {
     let subject = apply_scale(&subject, PASSIVE_PARAMETERS[1], truth[1]).unwrap();
     let data = sweep(&subject, 0.2);
     let fit = fit_passive(&base, &data).unwrap();
-    for i in 0..2 {
+    for (i, (name, truth)) in PASSIVE_PARAMETERS.iter().zip(truth).enumerate() {
         let (got, se) = (fit.factors[i], fit.factors_se[i]);
-        eprintln!(
-            "{}: {got:.4} ± {se:.4} (truth {})",
-            PASSIVE_PARAMETERS[i], truth[i]
-        );
-        assert!(
-            (got - truth[i]).abs() < 3.0 * se,
-            "{}",
-            PASSIVE_PARAMETERS[i]
-        );
-        assert!(se < 0.1 * truth[i], "SE {se}");
+        eprintln!("{name}: {got:.4} ± {se:.4} (truth {truth})");
+        assert!((got - truth).abs() < 3.0 * se, "{name}");
+        assert!(se < 0.1 * truth, "SE {se}");
     }
     assert!((fit.rms_moment - 0.2).abs() < 0.06, "{}", fit.rms_moment);
     let e = fit_passive(&base, &data[..1]).unwrap_err().to_string();

@@ -96,7 +96,7 @@ pub fn fit_passive(model: &Model, points: &[SweepPoint]) -> Result<PassiveFit> {
         factors[1] * s.standard_error[1],
     ];
     // A factor known to no better than ±100 % is not identified by this sweep.
-    if let Some(i) = (0..2).find(|&i| !(s.standard_error[i] < 1.0)) {
+    if let Some(i) = (0..2).find(|&i| s.standard_error[i].is_nan() || s.standard_error[i] >= 1.0) {
         return Err(AnkleError::Numerical {
             what: "passive fit".into(),
             message: format!(
