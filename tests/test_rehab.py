@@ -176,3 +176,17 @@ def test_fit_passive_recovers_known_factors(model):
         assert abs(f - truth) < 3 * se and se < 0.1 * truth
     with pytest.raises(ankle.InputError, match="too few moments"):
         ankle.fit.passive(model, qa[:1], qs[:1], mom[:1])
+
+
+def test_fit_ligament_recovers_the_models_law(model):
+    strain = np.linspace(-0.02, 0.15, 61)
+    true = ankle.curves.ligament_force(model, "ATaFL", strain)
+    rng = np.random.default_rng(2)
+    fit = ankle.fit.ligament(strain, true + rng.normal(0, 1.0, strain.size))
+    again = ankle.curves.ligament_force(model, "ATaFL", np.array([0.1]))[0]
+    a, b = fit["elastic_a"], fit["elastic_b"]
+    # The fitted law gives the model's force at 10 % strain within its propagated error.
+    assert abs(a * np.expm1(b * 0.1) - again) < 0.05 * again
+    assert fit["elastic_b_se"] < 0.1 * b and fit["samples"] < strain.size
+    with pytest.raises(ankle.InputError, match="too few taut samples"):
+        ankle.fit.ligament([0.01, 0.02], [1.0, 2.0])

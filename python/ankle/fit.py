@@ -1,6 +1,7 @@
 """Identifying a subject's parameters from measurements (docs/rehab.md, "Identifying a
 subject"): :func:`kinematics`, the two joint axes from foot poses; :func:`passive`, the passive
-stiffness from a quasi-static moment-angle sweep."""
+stiffness from a quasi-static moment-angle sweep; :func:`ligament`, a ligament's A and B from
+force-strain samples."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from . import _ankle
 from .errors import InputError
 from .simulation import _f64
 
-__all__ = ["kinematics", "passive"]
+__all__ = ["kinematics", "passive", "ligament"]
 
 
 def kinematics(
@@ -73,3 +74,13 @@ def passive(model: _ankle.Model, qa: ArrayLike, qs: ArrayLike, moment: ArrayLike
     if m.ndim != 2:
         raise InputError(f"input `moment`: has shape {m.shape}, expected (n, 3)")
     return _ankle._fit_passive(model, a.tolist(), s.tolist(), np.ascontiguousarray(m))
+
+
+def ligament(strain: ArrayLike, force: ArrayLike) -> Dict[str, Any]:
+    """A and B of a ligament's elastic law Fe = A (exp(B ε) − 1) from a tensile test, as ``ankle
+    fit ligament``: ``strain`` (1) and ``force`` (N), ``(n,)`` each; slack samples (ε ≤ 0) are
+    left out. Returns ``elastic_a`` (N), ``elastic_b``, their ``_se``, ``rms_force`` (N) and the
+    ``samples`` used. Too few taut samples, or a strain range under 0.01, are refused."""
+    e, f = _f64(strain, 1, "strain"), _f64(force, 1, "force")
+    assert e is not None and f is not None
+    return _ankle._fit_ligament(e.tolist(), f.tolist())

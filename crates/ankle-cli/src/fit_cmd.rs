@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use ankle_core::fit::{
-    fit_kinematics, fit_passive, FittedAxis, KinematicFit, PoseData, SweepPoint, PASSIVE_PARAMETERS,
+    fit_kinematics, fit_ligament, fit_passive, FittedAxis, KinematicFit, PoseData, SweepPoint,
+    PASSIVE_PARAMETERS,
 };
 use ankle_core::model::rotation_from_euler_xyz;
 use ankle_core::Model;
@@ -42,6 +43,17 @@ pub enum FitCommand {
     #[command(
         after_help = "Example:\n  ankle fit passive data/examples/rehab/passive_sweep.csv -o passive.json"
     )]
+    /// A ligament's A and B of Fe = A (exp(B ε) − 1) from force-strain samples (a tensile test).
+    #[command(
+        after_help = "Example:\n  ankle fit ligament data/examples/rehab/ligament_tensile.csv -o cfl.json"
+    )]
+    Ligament {
+        /// CSV or .sto with the columns strain (−) and force (N).
+        data: PathBuf,
+        /// Write the fit as JSON.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
     Passive {
         sweep: PathBuf,
         /// Write the fit (factors, standard errors, fitted moments) as JSON.
@@ -140,6 +152,7 @@ fn fit_json(f: &KinematicFit) -> String {
 
 pub fn run(cmd: &FitCommand) -> ExitCode {
     let (poses, output, model) = match cmd {
+        FitCommand::Ligament { data, output } => return run_ligament(data, output.as_ref()),
         FitCommand::Passive {
             sweep,
             output,
@@ -272,6 +285,60 @@ fn run_passive(sweep: &Path, output: Option<&PathBuf>, model: &ModelArgs) -> Exi
         let v = json!({"parameters": PASSIVE_PARAMETERS, "factors": fit.factors,
             "factors_se": fit.factors_se, "rms_moment": fit.rms_moment,
             "fitted_moment": fit.fitted_moment, "iterations": fit.iterations});
+        if let Err(e) = write_atomic(o, &serde_json::to_string_pretty(&v).unwrap_or_default()) {
+            eprintln!("error: {e}");
+            return ExitCode::from(EXIT_FAILED);
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+fn run_ligament(data: &Path, output: Option<&PathBuf>) -> ExitCode {
+    let usage = |e: String| {
+        eprintln!("error: {e}");
+        ExitCode::from(EXIT_USAGE)
+    };
+    if output.is_some_and(|o| resolved(o) == resolved(data)) {
+        return usage(format!(
+            "{}: the output would overwrite the data",
+            display(data)
+        ));
+    }
+    let t = match read_table(data) {
+        Ok(t) => t,
+        Err(e) => return usage(e),
+    };
+    let (Some(se), Some(fc)) = (t.column_index("strain"), t.column_index("force")) else {
+        return usage(format!(
+            "{}:{}: needs the columns strain and force",
+            t.source, t.header_line
+        ));
+    };
+    let strain: Vec<f64> = t.rows.iter().map(|r| r[se]).collect();
+    let force: Vec<f64> = t.rows.iter().map(|r| r[fc]).collect();
+    let fit = match fit_ligament(&strain, &force) {
+        Ok(f) => f,
+        Err(e @ ankle_core::AnkleError::Input { .. }) => {
+            return usage(format!("{}: {e}", display(data)))
+        }
+        Err(e) => {
+            eprintln!("error: {}: {e}", display(data));
+            return ExitCode::from(EXIT_FAILED);
+        }
+    };
+    println!(
+        "elastic_a  {:.6} ± {:.6} N",
+        fit.elastic_a, fit.elastic_a_se
+    );
+    println!("elastic_b  {:.4} ± {:.4}", fit.elastic_b, fit.elastic_b_se);
+    println!(
+        "residual RMS {:.3} N over {} taut samples",
+        fit.rms_force, fit.samples
+    );
+    if let Some(o) = output {
+        let v = json!({"elastic_a": fit.elastic_a, "elastic_a_se": fit.elastic_a_se,
+            "elastic_b": fit.elastic_b, "elastic_b_se": fit.elastic_b_se,
+            "rms_force": fit.rms_force, "samples": fit.samples});
         if let Err(e) = write_atomic(o, &serde_json::to_string_pretty(&v).unwrap_or_default()) {
             eprintln!("error: {e}");
             return ExitCode::from(EXIT_FAILED);

@@ -478,6 +478,7 @@ fn _ankle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     rehab::register(m)?;
     rehab::register_fit(m)?;
     rehab::register_fit_passive(m)?;
+    rehab::register_fit_ligament(m)?;
     curves::register(m)?;
     batch::register(m)?;
     reproduce::register(m)?;

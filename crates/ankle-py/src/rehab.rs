@@ -324,3 +324,29 @@ fn _fit_passive<'py>(
 pub fn register_fit_passive(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_fit_passive, m)?)
 }
+
+/// A ligament's A and B from force-strain samples; see `ankle.fit.ligament`.
+#[pyfunction]
+fn _fit_ligament<'py>(
+    py: Python<'py>,
+    strain: Vec<f64>,
+    force: Vec<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let err = |e| to_py(py, e);
+    let f = shielded(py, || {
+        py.detach(|| ankle_core::fit::fit_ligament(&strain, &force))
+            .map_err(err)
+    })?;
+    let d = PyDict::new(py);
+    d.set_item("elastic_a", f.elastic_a)?;
+    d.set_item("elastic_a_se", f.elastic_a_se)?;
+    d.set_item("elastic_b", f.elastic_b)?;
+    d.set_item("elastic_b_se", f.elastic_b_se)?;
+    d.set_item("rms_force", f.rms_force)?;
+    d.set_item("samples", f.samples)?;
+    Ok(d)
+}
+
+pub fn register_fit_ligament(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(_fit_ligament, m)?)
+}
