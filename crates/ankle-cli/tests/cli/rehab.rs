@@ -281,20 +281,42 @@ fn fit_ligament_recovers_the_shipped_tensile_tests_law() {
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     // The file was made with the default CFL's A 0.1717 N and B 51.75.
     let value = |name: &str| -> (f64, f64) {
         let line = text.lines().find(|l| l.starts_with(name)).unwrap();
-        let v: Vec<f64> = line.split_whitespace().filter_map(|w| w.parse().ok()).collect();
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .filter_map(|w| w.parse().ok())
+            .collect();
         (v[0], v[1])
     };
     let (a, a_se) = value("elastic_a");
     let (b, b_se) = value("elastic_b");
-    assert!((a - 0.171_684_936).abs() < 3.0 * a_se && a_se < 0.02, "{text}");
-    assert!((b - 51.754_587_8).abs() < 3.0 * b_se && b_se < 1.0, "{text}");
+    assert!(
+        (a - 0.171_684_936).abs() < 3.0 * a_se && a_se < 0.02,
+        "{text}"
+    );
+    assert!(
+        (b - 51.754_587_8).abs() < 3.0 * b_se && b_se < 1.0,
+        "{text}"
+    );
     let dir = tempfile::tempdir().unwrap();
-    let flat = write(dir.path(), "flat.csv", "strain,force\n0.05,10\n0.05,11\n0.051,10\n0.0505,10\n");
-    let out = ankle().args(["fit", "ligament"]).arg(&flat).output().unwrap();
+    let flat = write(
+        dir.path(),
+        "flat.csv",
+        "strain,force\n0.05,10\n0.05,11\n0.051,10\n0.0505,10\n",
+    );
+    let out = ankle()
+        .args(["fit", "ligament"])
+        .arg(&flat)
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("unidentifiable"));
 }
