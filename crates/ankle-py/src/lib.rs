@@ -486,6 +486,8 @@ fn _ankle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sim::register(m)?;
     rehab::register(m)?;
     rehab::register_fit(m)?;
+    rehab::register_fit_passive(m)?;
+    rehab::register_fit_ligament(m)?;
     curves::register(m)?;
     batch::register(m)?;
     reproduce::register(m)?;

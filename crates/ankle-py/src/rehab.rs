@@ -274,3 +274,79 @@ fn _fit_kinematics<'py>(
 pub fn register_fit(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_fit_kinematics, m)?)
 }
+
+/// The passive-stiffness factors from a sweep; see `ankle.fit.passive`.
+#[pyfunction]
+#[pyo3(signature = (model, qa, qs, moment))]
+fn _fit_passive<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    qa: Vec<f64>,
+    qs: Vec<f64>,
+    moment: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use ankle_core::fit::{fit_passive, SweepPoint, PASSIVE_PARAMETERS};
+    let err = |e| to_py(py, e);
+    let n = qa.len();
+    if qs.len() != n || moment.shape() != [n, 3] {
+        let msg = format!(
+            "qa, qs ({n},) and moment ({n}, 3) expected, got qs ({},), moment {:?}",
+            qs.len(),
+            moment.shape()
+        );
+        return Err(err(AnkleError::input("sweep", msg)));
+    }
+    let m3 = moment.as_slice()?;
+    let points: Vec<SweepPoint> = (0..n)
+        .map(|k| SweepPoint {
+            q: [qa[k], qs[k]],
+            moment: [0, 1, 2].map(|a| Some(m3[3 * k + a]).filter(|v| !v.is_nan())),
+        })
+        .collect();
+    let m = &model.inner;
+    let f = shielded(py, || py.detach(|| fit_passive(m, &points)).map_err(err))?;
+    let d = PyDict::new(py);
+    d.set_item("parameters", PASSIVE_PARAMETERS.to_vec())?;
+    d.set_item("factors", f.factors.to_vec())?;
+    d.set_item("factors_se", f.factors_se.to_vec())?;
+    d.set_item("rms_moment", f.rms_moment)?;
+    d.set_item(
+        "fitted_moment",
+        f.fitted_moment
+            .iter()
+            .map(|r| r.to_vec())
+            .collect::<Vec<_>>(),
+    )?;
+    d.set_item("iterations", f.iterations)?;
+    Ok(d)
+}
+
+pub fn register_fit_passive(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(_fit_passive, m)?)
+}
+
+/// A ligament's A and B from force-strain samples; see `ankle.fit.ligament`.
+#[pyfunction]
+fn _fit_ligament<'py>(
+    py: Python<'py>,
+    strain: Vec<f64>,
+    force: Vec<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let err = |e| to_py(py, e);
+    let f = shielded(py, || {
+        py.detach(|| ankle_core::fit::fit_ligament(&strain, &force))
+            .map_err(err)
+    })?;
+    let d = PyDict::new(py);
+    d.set_item("elastic_a", f.elastic_a)?;
+    d.set_item("elastic_a_se", f.elastic_a_se)?;
+    d.set_item("elastic_b", f.elastic_b)?;
+    d.set_item("elastic_b_se", f.elastic_b_se)?;
+    d.set_item("rms_force", f.rms_force)?;
+    d.set_item("samples", f.samples)?;
+    Ok(d)
+}
+
+pub fn register_fit_ligament(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(_fit_ligament, m)?)
+}

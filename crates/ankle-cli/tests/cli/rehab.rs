@@ -236,3 +236,87 @@ fn fit_kinematics_reports_axes_and_names_degenerate_data() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("euler_x"));
 }
+
+#[test]
+fn fit_passive_recovers_the_shipped_sweeps_factors() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_json = dir.path().join("passive.json");
+    let out = ankle()
+        .args(["fit", "passive"])
+        .arg(rehab_example("passive_sweep.csv"))
+        .arg("-o")
+        .arg(&out_json)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(&out_json).unwrap()).unwrap();
+    // The sweep was made with factors 1.6 and 0.7 (data/examples/rehab/passive_sweep.csv).
+    for (i, truth) in [1.6, 0.7].iter().enumerate() {
+        let (f, se) = (
+            v["factors"][i].as_f64().unwrap(),
+            v["factors_se"][i].as_f64().unwrap(),
+        );
+        assert!(
+            (f - truth).abs() < 3.0 * se && se < 0.05 * truth,
+            "{i}: {f} ± {se}"
+        );
+    }
+    let one = write(dir.path(), "one.csv", "qa_deg,qs_deg,moment_x\n10,0,3\n");
+    let out = ankle().args(["fit", "passive"]).arg(&one).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("too few moments"));
+}
+
+#[test]
+fn fit_ligament_recovers_the_shipped_tensile_tests_law() {
+    let out = ankle()
+        .args(["fit", "ligament"])
+        .arg(rehab_example("ligament_tensile.csv"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The file was made with the default CFL's A 0.1717 N and B 51.75.
+    let value = |name: &str| -> (f64, f64) {
+        let line = text.lines().find(|l| l.starts_with(name)).unwrap();
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .filter_map(|w| w.parse().ok())
+            .collect();
+        (v[0], v[1])
+    };
+    let (a, a_se) = value("elastic_a");
+    let (b, b_se) = value("elastic_b");
+    assert!(
+        (a - 0.171_684_936).abs() < 3.0 * a_se && a_se < 0.02,
+        "{text}"
+    );
+    assert!(
+        (b - 51.754_587_8).abs() < 3.0 * b_se && b_se < 1.0,
+        "{text}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let flat = write(
+        dir.path(),
+        "flat.csv",
+        "strain,force\n0.05,10\n0.05,11\n0.051,10\n0.0505,10\n",
+    );
+    let out = ankle()
+        .args(["fit", "ligament"])
+        .arg(&flat)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unidentifiable"));
+}
