@@ -37,12 +37,6 @@ pub enum FitCommand {
         #[command(flatten)]
         model: ModelArgs,
     },
-    /// The passive stiffness from a quasi-static moment-angle sweep: factors on every
-    /// ligament's stiffness A and every muscle's maximum isometric force. CSV or .sto with
-    /// qa, qs [_deg] and moment_x/y/z (N·m, the moment holding the foot, gravity excluded).
-    #[command(
-        after_help = "Example:\n  ankle fit passive data/examples/rehab/passive_sweep.csv -o passive.json"
-    )]
     /// A ligament's A and B of Fe = A (exp(B ε) − 1) from force-strain samples (a tensile test).
     #[command(
         after_help = "Example:\n  ankle fit ligament data/examples/rehab/ligament_tensile.csv -o cfl.json"
@@ -54,6 +48,12 @@ pub enum FitCommand {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// The passive stiffness from a quasi-static moment-angle sweep: factors on every
+    /// ligament's stiffness A and every muscle's maximum isometric force. CSV or .sto with
+    /// qa, qs [_deg] and moment_x/y/z (N·m, the moment holding the foot, gravity excluded).
+    #[command(
+        after_help = "Example:\n  ankle fit passive data/examples/rehab/passive_sweep.csv -o passive.json"
+    )]
     Passive {
         sweep: PathBuf,
         /// Write the fit (factors, standard errors, fitted moments) as JSON.

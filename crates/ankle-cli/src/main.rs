@@ -68,16 +68,6 @@ enum Command {
     #[command(
         after_help = "Example:\n  ankle reproduce --out results\n  ankle reproduce --out results --trial my_trial.csv"
     )]
-    /// Assess trajectories against ligament and robot limits: peaks, margins, intervals over
-    /// the limit, a ranking (exit code 0 all limits hold, 1 one exceeded, 2 bad input).
-    #[command(after_help = ASSESS_HELP)]
-    Assess(assess_cmd::AssessArgs),
-    /// Plan the largest-range rosette trajectory that keeps every ligament under its limit.
-    #[command(after_help = PLAN_HELP)]
-    Plan(plan_cmd::PlanArgs),
-    /// Identify a subject's parameters from measurements (least squares, standard errors).
-    #[command(subcommand)]
-    Fit(fit_cmd::FitCommand),
     Reproduce {
         /// Output directory (created if missing).
         #[arg(long, default_value = "results")]
@@ -92,6 +82,16 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Assess trajectories against ligament and robot limits: peaks, margins, intervals over
+    /// the limit, a ranking (exit code 0 all limits hold, 1 one exceeded, 2 bad input).
+    #[command(after_help = ASSESS_HELP)]
+    Assess(assess_cmd::AssessArgs),
+    /// Plan the largest-range rosette trajectory that keeps every ligament under its limit.
+    #[command(after_help = PLAN_HELP)]
+    Plan(plan_cmd::PlanArgs),
+    /// Identify a subject's parameters from measurements (least squares, standard errors).
+    #[command(subcommand)]
+    Fit(fit_cmd::FitCommand),
 }
 
 const SIMULATE_HELP: &str = "\

@@ -320,3 +320,22 @@ fn fit_ligament_recovers_the_shipped_tensile_tests_law() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("unidentifiable"));
 }
+
+#[test]
+fn help_of_each_rehab_command_shows_examples() {
+    for args in [
+        vec!["assess", "--help"],
+        vec!["plan", "--help"],
+        vec!["fit", "kinematics", "--help"],
+        vec!["fit", "passive", "--help"],
+        vec!["fit", "ligament", "--help"],
+        vec!["reproduce", "--help"],
+    ] {
+        let out = ankle().args(&args).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success() && text.contains("Example"),
+            "{args:?}: {text}"
+        );
+    }
+}
