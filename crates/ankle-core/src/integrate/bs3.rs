@@ -3,7 +3,7 @@
 //! tolerances, where a step is limited by stability or by a low accuracy demand. Its dense
 //! output is the cubic Hermite interpolant of the step's end values and slopes.
 
-use super::explicit::{Common, ExplicitRk, Pair};
+use super::explicit::{scaled_rms, stiffness_estimate, Common, ExplicitRk, Pair};
 use super::{all_finite, OdeSystem, Stats};
 
 /// The Bogacki–Shampine integrator: [`ExplicitRk`] with the 3(2) pair.
@@ -96,28 +96,16 @@ impl Pair for Bs32 {
     fn error_norm(&self, c: &Common, h: f64, rtol: f64) -> f64 {
         let n = c.n;
         let (k1, k2, k3, k4) = (&c.k1[..n], &self.k2[..n], &self.k3[..n], &c.k_last[..n]);
-        let (y, ynew, atol) = (&c.y[..n], &c.ynew[..n], &c.atol[..n]);
-        let mut err = 0.0;
-        for i in 0..n {
-            let e = h * (E1 * k1[i] + E2 * k2[i] + E3 * k3[i] + E4 * k4[i]);
-            let sk = atol[i] + rtol * y[i].abs().max(ynew[i].abs());
-            err += (e / sk).powi(2);
-        }
-        (err / n.max(1) as f64).sqrt()
+        scaled_rms(c, rtol, |i| {
+            h * (E1 * k1[i] + E2 * k2[i] + E3 * k3[i] + E4 * k4[i])
+        })
     }
 
-    /// |hλ| ≈ h‖f(ynew) − f(y3)‖ / ‖ynew − y3‖ with y3 the third stage's state (at t + 3h/4;
-    /// the pair has no two stages at one time, so the estimate also sees f's time change).
+    /// |hλ| from f(ynew) and f(y3), y3 the third stage's state (at t + 3h/4: the pair has no
+    /// two stages at one time, so the estimate also sees f's time change).
     fn stiffness(&self, c: &Common, h: f64) -> Option<f64> {
         let n = c.n;
-        let (k3, k4, ys, yn) = (&self.k3[..n], &c.k_last[..n], &c.ys[..n], &c.ynew[..n]);
-        let (mut num, mut den) = (0.0, 0.0);
-        for i in 0..n {
-            num += (k4[i] - k3[i]).powi(2);
-            den += (yn[i] - ys[i]).powi(2);
-        }
-        let hlamb = h * (num / den).sqrt();
-        (den > 0.0 && hlamb > 0.0 && hlamb.is_finite()).then_some(hlamb)
+        stiffness_estimate(h, &self.k3[..n], &c.k_last[..n], &c.ys[..n], &c.ynew[..n])
     }
 
     /// Cubic Hermite: r0 + θ(r1 + (1 − θ)(r2 + θ r3)), the first terms of DOPRI5's form.

@@ -1,7 +1,7 @@
 //! Explicit Dormand–Prince 5(4) after Hairer's DOPRI5 (the step loop in [`super::explicit`]):
 //! its tableau, error estimate, stiffness estimate and Shampine's 4th-order dense output.
 
-use super::explicit::{Common, ExplicitRk, Pair};
+use super::explicit::{scaled_rms, stiffness_estimate, Common, ExplicitRk, Pair};
 use super::{all_finite, OdeSystem, Stats};
 
 /// The DOPRI5 integrator: [`ExplicitRk`] with the Dormand–Prince pair.
@@ -156,30 +156,17 @@ impl Pair for Dp54 {
 
     fn error_norm(&self, c: &Common, h: f64, rtol: f64) -> f64 {
         let n = c.n;
-        let mut err = 0.0;
         let (k1, k3, k4) = (&c.k1[..n], &self.k3[..n], &self.k4[..n]);
         let (k5, k6, k7) = (&self.k5[..n], &self.k6[..n], &c.k_last[..n]);
-        let (y, ynew, atol) = (&c.y[..n], &c.ynew[..n], &c.atol[..n]);
-        for i in 0..n {
-            let e =
-                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            let sk = atol[i] + rtol * y[i].abs().max(ynew[i].abs());
-            err += (e / sk).powi(2);
-        }
-        (err / n.max(1) as f64).sqrt()
+        scaled_rms(c, rtol, |i| {
+            h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
+        })
     }
 
-    /// |hλ| ≈ h‖f(ynew) − f(y6)‖ / ‖ynew − y6‖ (y6 the sixth stage's state, both at t + h).
+    /// |hλ| from f(ynew) and f(y6) (y6 the sixth stage's state, both at t + h).
     fn stiffness(&self, c: &Common, h: f64) -> Option<f64> {
         let n = c.n;
-        let (k6, k7, ys, yn) = (&self.k6[..n], &c.k_last[..n], &c.ys[..n], &c.ynew[..n]);
-        let (mut num, mut den) = (0.0, 0.0);
-        for i in 0..n {
-            num += (k7[i] - k6[i]).powi(2);
-            den += (yn[i] - ys[i]).powi(2);
-        }
-        let hlamb = h * (num / den).sqrt();
-        (den > 0.0 && hlamb > 0.0 && hlamb.is_finite()).then_some(hlamb)
+        stiffness_estimate(h, &self.k6[..n], &c.k_last[..n], &c.ys[..n], &c.ynew[..n])
     }
 
     /// Shampine's continuous extension coefficients for the step just computed.

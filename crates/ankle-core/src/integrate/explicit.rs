@@ -112,6 +112,39 @@ pub(super) fn dense_into(rc: &[f64], n: usize, t: f64, t_old: f64, h: f64, out: 
     }
 }
 
+/// The RMS over components of `error(i) / (atol_i + rtol·max(|y_i|, |ynew_i|))`: a pair's
+/// embedded error estimate scaled by the tolerances.
+#[inline(always)]
+pub(super) fn scaled_rms(c: &Common, rtol: f64, error: impl Fn(usize) -> f64) -> f64 {
+    let n = c.n;
+    let (y, ynew, atol) = (&c.y[..n], &c.ynew[..n], &c.atol[..n]);
+    let mut err = 0.0;
+    for i in 0..n {
+        let sk = atol[i] + rtol * y[i].abs().max(ynew[i].abs());
+        err += (error(i) / sk).powi(2);
+    }
+    (err / n.max(1) as f64).sqrt()
+}
+
+/// Hairer's stiffness estimate |hλ| ≈ h‖f_b − f_a‖ / ‖y_b − y_a‖ from two stage values
+/// (`None` when the states coincide or the ratio is not finite).
+#[inline(always)]
+pub(super) fn stiffness_estimate(
+    h: f64,
+    f_a: &[f64],
+    f_b: &[f64],
+    y_a: &[f64],
+    y_b: &[f64],
+) -> Option<f64> {
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 0..f_a.len().min(f_b.len()).min(y_a.len()).min(y_b.len()) {
+        num += (f_b[i] - f_a[i]).powi(2);
+        den += (y_b[i] - y_a[i]).powi(2);
+    }
+    let hlamb = h * (num / den).sqrt();
+    (den > 0.0 && hlamb > 0.0 && hlamb.is_finite()).then_some(hlamb)
+}
+
 /// What the error and stability tests make of a computed step.
 enum Verdict {
     /// Accept it; `h_next` is the controller's next step size.
