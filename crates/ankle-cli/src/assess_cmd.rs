@@ -14,7 +14,7 @@ use crate::args::{check_dt, EXIT_FAILED, EXIT_USAGE};
 use crate::io_csv::display;
 use crate::output::write_atomic;
 use crate::paths::resolved;
-use crate::rehab_plot::{write_lines, Line};
+use crate::reproduce::plot::{figure, Panel, Series};
 use crate::trajectory::{from_table, read_table, MotionSpec, Trajectory};
 use crate::{read_input, ModelArgs};
 
@@ -212,39 +212,23 @@ pub fn assessment_json(name: &str, a: &Assessment) -> Value {
 
 /// Margin (1 − fraction of the limit) over time, one line per ligament (and the moment).
 pub fn margin_figure(path: &Path, name: &str, a: &Assessment) -> Result<(), String> {
-    let mut lines: Vec<Line> = a
-        .ligaments
-        .iter()
-        .map(|l| Line {
-            label: l.name.clone(),
-            x: a.times.clone(),
-            y: l.fraction.iter().map(|f| 1.0 - f).collect(),
-            dashed: false,
-        })
-        .collect();
-    if let Some(m) = a.moments.as_ref().filter(|m| m.limit.is_some()) {
-        lines.push(Line {
-            label: "moment".into(),
-            x: a.times.clone(),
-            y: m.fraction.iter().map(|f| 1.0 - f).collect(),
-            dashed: true,
-        });
+    let margin = |fraction: &[f64]| fraction.iter().map(|f| 1.0 - f).collect();
+    let mut p = Panel::new("", "time (s)", "margin (1 - fraction of limit)");
+    for (i, l) in a.ligaments.iter().enumerate() {
+        p = p.with(Series::new(
+            l.name.clone(),
+            a.times.clone(),
+            margin(&l.fraction),
+            i,
+        ));
     }
-    let ends = [a.times[0], *a.times.last().unwrap_or(&a.times[0])];
-    lines.push(Line {
-        label: "limit".into(),
-        x: ends.to_vec(),
-        y: vec![0.0, 0.0],
-        dashed: true,
-    });
+    if let Some(m) = a.moments.as_ref().filter(|m| m.limit.is_some()) {
+        p = p.with(Series::new("moment", a.times.clone(), margin(&m.fraction), 7).dashed());
+    }
+    let ends = vec![a.times[0], *a.times.last().unwrap_or(&a.times[0])];
+    p = p.with(Series::new("limit", ends, vec![0.0, 0.0], 10).dashed());
     let title = format!("{name}: margin to each limit (below 0: exceeded)");
-    write_lines(
-        path,
-        &title,
-        ("time (s)", "margin (1 - fraction of limit)"),
-        &lines,
-        (900, 560),
-    )
+    figure(path, &title, &[p], 1, (900, 520))
 }
 
 fn write_outputs(

@@ -17,7 +17,6 @@ mod model_cmd;
 mod paths;
 mod plan_cmd;
 mod progress;
-mod rehab_plot;
 mod run;
 mod simulate_cmd;
 mod summary;

@@ -15,7 +15,7 @@ use crate::assess_cmd::{assessment_json, LimitArgs};
 use crate::io_csv::display;
 use crate::output::write_atomic;
 use crate::paths::resolved;
-use crate::rehab_plot::{write_lines, Line};
+use crate::reproduce::plot::{self, Panel, Series};
 use crate::ModelArgs;
 
 #[derive(clap::Args, Clone, Debug)]
@@ -108,29 +108,24 @@ fn figure(model: &Model, p: &Plan, path: &Path) -> Result<(), String> {
         bx.push(c * if c > 0.0 { inv } else { ev });
         by.push(s * if s > 0.0 { df } else { pf });
     }
-    let lines = [
-        Line {
-            label: "planned (foot Euler angles)".into(),
-            x: eu.iter().map(|e| e[1]).collect(),
-            y: eu.iter().map(|e| e[0]).collect(),
-            dashed: false,
-        },
-        Line {
-            label: "physiological range (ROM norms)".into(),
-            x: bx,
-            y: by,
-            dashed: true,
-        },
-    ];
-    write_lines(
+    let p = Panel::new(
+        "",
+        "inversion + / eversion - (deg)",
+        "dorsiflexion + / plantarflexion - (deg)",
+    )
+    .with(Series::new(
+        "planned (foot Euler angles)",
+        eu.iter().map(|e| e[1]).collect(),
+        eu.iter().map(|e| e[0]).collect(),
+        0,
+    ))
+    .with(Series::new("physiological range (ROM norms)", bx, by, 1).dashed());
+    plot::figure(
         path,
         "Planned range against the physiological range",
-        (
-            "inversion + / eversion - (deg)",
-            "dorsiflexion + / plantarflexion - (deg)",
-        ),
-        &lines,
-        (760, 700),
+        &[p],
+        1,
+        (760, 660),
     )
 }
 

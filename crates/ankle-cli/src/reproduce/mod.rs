@@ -4,7 +4,7 @@
 mod active_section;
 mod loads_section;
 mod passive_section;
-mod plot;
+pub mod plot;
 mod robot_section;
 mod supination_section;
 

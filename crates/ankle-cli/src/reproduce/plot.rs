@@ -113,8 +113,23 @@ pub fn figure(
     let cols = cols.max(1);
     let rows = panels.len().div_ceil(cols);
     let size = (panel.0 * cols as u32, panel.1 * rows as u32 + 40);
-    let root = SVGBackend::new(path, size).into_drawing_area();
     let e = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    // Rendered to a string and written atomically (never through a planted link).
+    let mut svg = String::new();
+    draw(&mut svg, size, title, panels, (rows, cols)).map_err(|x| e(&x))?;
+    crate::output::write_atomic(path, &svg)
+}
+
+/// The panels of [`figure`] drawn into `svg`.
+fn draw(
+    svg: &mut String,
+    size: (u32, u32),
+    title: &str,
+    panels: &[Panel],
+    (rows, cols): (usize, usize),
+) -> Result<(), String> {
+    let root = SVGBackend::with_string(svg, size).into_drawing_area();
+    let e = |e: &dyn std::fmt::Display| e.to_string();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let root = root.titled(title, ("sans-serif", 22)).map_err(|x| e(&x))?;
     let areas = root.split_evenly((rows, cols));
