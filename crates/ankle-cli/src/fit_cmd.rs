@@ -164,10 +164,6 @@ pub fn run(cmd: &FitCommand) -> ExitCode {
             model,
         } => (poses, output, model),
     };
-    let usage = |e: String| {
-        eprintln!("error: {e}");
-        ExitCode::from(EXIT_USAGE)
-    };
     let m = match model.load() {
         Ok(m) => m,
         Err(e) => return usage(e.to_string()),
@@ -241,10 +237,6 @@ fn sweep_of(t: &Table) -> Result<Vec<SweepPoint>, String> {
 }
 
 fn run_passive(sweep: &Path, output: Option<&PathBuf>, model: &ModelArgs) -> ExitCode {
-    let usage = |e: String| {
-        eprintln!("error: {e}");
-        ExitCode::from(EXIT_USAGE)
-    };
     let m = match model.load() {
         Ok(m) => m,
         Err(e) => return usage(e.to_string()),
@@ -261,13 +253,7 @@ fn run_passive(sweep: &Path, output: Option<&PathBuf>, model: &ModelArgs) -> Exi
     };
     let fit = match fit_passive(&m, &points) {
         Ok(f) => f,
-        Err(e @ ankle_core::AnkleError::Input { .. }) => {
-            return usage(format!("{}: {e}", display(sweep)))
-        }
-        Err(e) => {
-            eprintln!("error: {}: {e}", display(sweep));
-            return ExitCode::from(EXIT_FAILED);
-        }
+        Err(e) => return fit_failed(e, sweep),
     };
     for (i, name) in PASSIVE_PARAMETERS.iter().enumerate() {
         println!(
@@ -294,10 +280,6 @@ fn run_passive(sweep: &Path, output: Option<&PathBuf>, model: &ModelArgs) -> Exi
 }
 
 fn run_ligament(data: &Path, output: Option<&PathBuf>) -> ExitCode {
-    let usage = |e: String| {
-        eprintln!("error: {e}");
-        ExitCode::from(EXIT_USAGE)
-    };
     if output.is_some_and(|o| resolved(o) == resolved(data)) {
         return usage(format!(
             "{}: the output would overwrite the data",
@@ -318,13 +300,7 @@ fn run_ligament(data: &Path, output: Option<&PathBuf>) -> ExitCode {
     let force: Vec<f64> = t.rows.iter().map(|r| r[fc]).collect();
     let fit = match fit_ligament(&strain, &force) {
         Ok(f) => f,
-        Err(e @ ankle_core::AnkleError::Input { .. }) => {
-            return usage(format!("{}: {e}", display(data)))
-        }
-        Err(e) => {
-            eprintln!("error: {}: {e}", display(data));
-            return ExitCode::from(EXIT_FAILED);
-        }
+        Err(e) => return fit_failed(e, data),
     };
     println!(
         "elastic_a  {:.6} ± {:.6} N",
@@ -345,4 +321,20 @@ fn run_ligament(data: &Path, output: Option<&PathBuf>) -> ExitCode {
         }
     }
     ExitCode::SUCCESS
+}
+
+/// Exit for a fit that failed: bad or unidentifying data is a usage error (2), anything else
+/// a failed fit (1); both name the data file.
+fn fit_failed(e: ankle_core::AnkleError, file: &Path) -> ExitCode {
+    if let ankle_core::AnkleError::Input { .. } = e {
+        return usage(format!("{}: {e}", display(file)));
+    }
+    eprintln!("error: {}: {e}", display(file));
+    ExitCode::from(EXIT_FAILED)
+}
+
+/// A usage error (exit 2) with its message.
+fn usage(e: String) -> ExitCode {
+    eprintln!("error: {e}");
+    ExitCode::from(EXIT_USAGE)
 }
